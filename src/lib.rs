@@ -1,0 +1,8 @@
+//! vilcap: a controller for robotic virtual-illumination capture.
+//!
+//! The library holds everything but argument parsing: sequences and plans, the
+//! capture engine, run records, benchmarks. The `vilcap` binary is a thin shell.
+
+pub mod crash;
+pub mod plan;
+pub mod records;

@@ -1,0 +1,5 @@
+//! Sequences (TOML) → validated, explicit plans.
+
+pub mod types;
+
+pub use types::*;

@@ -1,0 +1,5 @@
+//! Run records: the run folder, the journal, atomic frame files, recovery.
+
+pub mod documents;
+
+pub use documents::*;
