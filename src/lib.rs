@@ -4,5 +4,6 @@
 //! capture engine, run records, benchmarks. The `vilcap` binary is a thin shell.
 
 pub mod crash;
+pub mod embedded;
 pub mod plan;
 pub mod records;

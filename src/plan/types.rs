@@ -40,8 +40,12 @@ pub struct View {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Pattern {
     pub name: String,
-    /// Uniform drive value per projector primary, in [0, 1].
+    /// Drive value per projector primary, in [0, 1]: the whole frame, or a scale on
+    /// `image_file` where one is given.
     pub drive_rgb: [f32; 3],
+    /// A PNG whose pixels (normalised to [0, 1]) are shown, scaled by `drive_rgb`.
+    /// Stored as given and resolved against the sequence's folder.
+    pub image_file: Option<String>,
     pub exposure_secs: f64,
     pub gain_db: f64,
     /// Weight of this pattern's frames in the pose's result `H = Σ w_j a_j`.
