@@ -5,5 +5,6 @@
 
 pub mod crash;
 pub mod embedded;
+pub mod engine;
 pub mod plan;
 pub mod records;

@@ -28,6 +28,10 @@ pub trait CameraRead {
     fn gain_range_db(&self) -> (f64, f64);
     fn pixel_formats(&self) -> Vec<PixelFormat>;
     fn is_streaming(&self) -> bool;
+    /// Whether the link answers (a cheap query; suspenders poll it).
+    fn check_link(&self) -> DeviceResult<()> {
+        Ok(())
+    }
 }
 
 pub trait Camera: CameraRead + Lifecycle {
@@ -59,6 +63,9 @@ impl<T: CameraRead + ?Sized> CameraRead for Box<T> {
     }
     fn is_streaming(&self) -> bool {
         (**self).is_streaming()
+    }
+    fn check_link(&self) -> DeviceResult<()> {
+        (**self).check_link()
     }
 }
 

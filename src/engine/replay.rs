@@ -1,0 +1,74 @@
+//! What a run's committed journal says has been done: the state a resumed session
+//! starts from. Only committed documents count; a partial pose is captured again.
+
+use crate::plan::Plan;
+use crate::records::{read_journal, ChoiceDoc, Document, ExitStatus, RecordsError, RunDir};
+use std::collections::{BTreeMap, BTreeSet};
+use vilcap_api::PanTiltPosition;
+
+#[derive(Debug, Clone, Default)]
+pub struct Progress {
+    pub committed_poses: BTreeSet<usize>,
+    pub choices: BTreeMap<usize, ChoiceDoc>,
+    /// Next free event sequence number.
+    pub next_seq: u64,
+    pub events_per_stream: BTreeMap<String, u64>,
+    pub last_pan_tilt: Option<PanTiltPosition>,
+    /// The exit status of the last session, where it closed its records.
+    pub last_exit: Option<ExitStatus>,
+}
+
+impl Progress {
+    pub fn fresh() -> Self {
+        Progress { next_seq: 1, ..Default::default() }
+    }
+}
+
+pub struct Replayed {
+    pub plan: Plan,
+    pub run_id: String,
+    pub progress: Progress,
+    /// Documents after the last commit boundary (a partial pose) or a torn line.
+    pub uncommitted_tail: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Records(#[from] RecordsError),
+    #[error("{path}: the journal has no start document")]
+    NoStart { path: String },
+}
+
+pub fn replay(run: &RunDir) -> Result<Replayed, ReplayError> {
+    let contents = read_journal(&run.journal_path())?;
+    let uncommitted_tail = contents.torn_tail || contents.committed_docs < contents.docs.len();
+    let docs = &contents.docs[..contents.committed_docs];
+    let mut plan = None;
+    let mut run_id = String::new();
+    let mut p = Progress::fresh();
+    for doc in docs {
+        match doc {
+            Document::Start(s) => {
+                plan = Some(s.plan.clone());
+                run_id = s.run_id.clone();
+            }
+            Document::Choice(c) => {
+                p.choices.insert(c.pose_index, c.clone());
+            }
+            Document::Event(e) => {
+                *p.events_per_stream.entry(e.stream.clone()).or_insert(0) += 1;
+            }
+            Document::Checkpoint(c) => {
+                p.committed_poses.insert(c.pose_index);
+                p.next_seq = c.next_seq_num;
+                p.last_pan_tilt = Some(c.pan_tilt);
+                p.last_exit = None;
+            }
+            Document::Stop(s) => p.last_exit = Some(s.exit_status),
+            Document::Interruption(_) | Document::Descriptor(_) => {}
+        }
+    }
+    let plan = plan.ok_or_else(|| ReplayError::NoStart { path: run.journal_path().display().to_string() })?;
+    Ok(Replayed { plan, run_id, progress: p, uncommitted_tail })
+}
