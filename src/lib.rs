@@ -8,3 +8,4 @@ pub mod embedded;
 pub mod engine;
 pub mod plan;
 pub mod records;
+pub mod runner;

@@ -56,6 +56,11 @@ fn missing_key_in_a_segment() {
 }
 
 #[test]
+fn missing_key_in_a_pattern() {
+    case("missing_key_pattern", "weight = -1.0\n", "", K::MissingKey);
+}
+
+#[test]
 fn unit_less_key() {
     case("unit_less", "exposure_secs = 0.02\nweight = -1.0", "exposure = 0.02\nweight = -1.0", K::Unit);
 }
@@ -67,7 +72,7 @@ fn wrong_unit_key() {
 
 #[test]
 fn limit_pose_pan() {
-    case("limit_pan", "pan_stop_deg = 90.0", "pan_stop_deg = 160.0", K::Limit);
+    case("limit_pan", "pan_stop_deg = 90.0", "pan_stop_deg = 180.0", K::Limit);
 }
 
 #[test]

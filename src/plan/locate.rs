@@ -4,6 +4,7 @@
 //! entry is found by its `[[name]]` header first, then the key inside it.
 
 use vilcap_scene::input_error::{line_col, InputError, Location};
+use vilcap_scene::InputErrorKind;
 
 /// The field name messages use: `key`, `table.key` or `table[index].key`.
 pub fn field_name(table: &str, index: Option<usize>, key: &str) -> String {
@@ -68,10 +69,16 @@ pub fn qualify(mut err: InputError, text: &str) -> InputError {
     let (table, index) = table_at_line(text, loc.line);
     let lines: Vec<&str> = text.lines().collect();
     let line_text = lines.get(loc.line.wrapping_sub(1)).copied().unwrap_or("");
-    let key = match &err.field {
-        Some(f) if f.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') => Some(f.clone()),
-        Some(_) => return err,
-        None => line_key(line_text.trim_start()),
+    let bare = |f: &String| f.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    let key = if err.kind == InputErrorKind::MissingKey {
+        // A missing key has no line of its own: the parser points at its table.
+        if table.is_empty() {
+            err.location = None;
+        }
+        err.field.clone().filter(bare)
+    } else {
+        // The key on the faulty line; the parser's guess can be a value (`"45"`).
+        line_key(line_text.trim_start()).or_else(|| err.field.clone().filter(bare))
     };
     if let Some(key) = key {
         err.field = Some(field_name(&table, index, &key));
@@ -134,7 +141,7 @@ mod tests {
 
     #[test]
     fn a_bare_key_is_named_with_its_table_and_entry() {
-        let e = InputError::new(vilcap_scene::InputErrorKind::WrongType, "f", "r").at(Some(Location { line: 8, column: 5 }));
+        let e = InputError::new(InputErrorKind::WrongType, "f", "r").at(Some(Location { line: 8, column: 5 }));
         assert_eq!(qualify(e, TEXT).field.as_deref(), Some("s[2].x"));
     }
 }

@@ -120,7 +120,7 @@ mod tests {
     use super::*;
     use crate::records::documents::ExitStatus;
     use crate::records::journal::Journal;
-    use crate::records::storage::{RecordingStorage, StorageOp};
+    use crate::records::storage::{RealStorage, RecordingStorage, StorageOp};
     use crate::records::test_docs::{checkpoint, frame_event, pose_result_event, stop};
     use std::io::Write;
 
@@ -213,10 +213,8 @@ mod tests {
                 stop(ExitStatus::Done, 1, "2026-01-01T00:00:00.000Z"),
             ])
             .expect("append");
-        let report = recover(&run, &RealStorageForTest).expect("recover");
+        let report = recover(&run, &RealStorage).expect("recover");
         assert!(report.already_closed);
         assert_eq!(report.uncommitted_docs, 0);
     }
-
-    use crate::records::storage::RealStorage as RealStorageForTest;
 }

@@ -1,1 +1,5 @@
+//! vilcap's integration tests: one binary (linking stays cheap), one module per area.
 
+mod support;
+
+mod dry_run;

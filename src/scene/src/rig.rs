@@ -146,6 +146,8 @@ pub struct LoadedRig {
     pub source: String,
     pub folder: Option<PathBuf>,
     pub rig_sha256: ContentHash,
+    /// The file's text, as hashed: a run keeps a copy.
+    pub text: String,
 }
 
 impl RigFile {
@@ -249,7 +251,7 @@ impl LoadedRig {
             .map_err(|_| InputError::new(InputErrorKind::Syntax, &source, "rig file is not UTF-8"))?;
         let rig = RigFile::parse(&text, &source)?;
         let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let loaded = LoadedRig { rig, source, folder: Some(folder), rig_sha256: ContentHash::of(&bytes) };
+        let loaded = LoadedRig { rig, source, folder: Some(folder), rig_sha256: ContentHash::of(&bytes), text: text.clone() };
         loaded.check_calibration(&text)?;
         Ok(loaded)
     }
@@ -257,7 +259,7 @@ impl LoadedRig {
     /// A rig embedded in the binary, with its calibration given as bytes.
     pub fn from_embedded(name: &str, text: &str, calibration: &[u8]) -> Result<LoadedRig, InputError> {
         let rig = RigFile::parse(text, name)?;
-        let loaded = LoadedRig { rig, source: name.to_string(), folder: None, rig_sha256: ContentHash::of(text.as_bytes()) };
+        let loaded = LoadedRig { rig, source: name.to_string(), folder: None, rig_sha256: ContentHash::of(text.as_bytes()), text: text.to_string() };
         loaded.compare_calibration(text, &ContentHash::of(calibration))?;
         Ok(loaded)
     }

@@ -1,0 +1,284 @@
+//! Putting a session together: the run folder, its lock, the devices the rig names
+//! (every one simulated in a dry run), the clock, and the recovery a resume needs.
+//! The CLI, the tests and the benchmarks all start runs through here.
+
+use crate::engine::replay::{replay, ReplayError};
+use crate::engine::session::initial_pan_tilt;
+use crate::engine::{
+    ControlInbox, DeviceSet, EngineError, Observer, PauseBehavior, Session, SessionOutcome, SessionSetup, Software,
+    SuspendPolicy,
+};
+use crate::plan::Plan;
+use crate::records::{
+    read_manifest, recover, write_atomic, write_manifest, ExitStatus, RealStorage, RecordsError, RecoverReport, RunDir,
+    RunState, Storage,
+};
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+use vilcap_api::{Clock, PanTiltPosition, VirtualClock, WallClock};
+use vilcap_scene::rig::{CameraDriver, PanTiltDriver, ProjectorDriver, RigFile};
+use vilcap_scene::{ContentHash, LoadedRig};
+use vilcap_sim::{build_sim_rig, SimHandles};
+
+pub const RIG_COPY: &str = "rig.toml";
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Records(#[from] RecordsError),
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    #[error("{0}")]
+    Rig(String),
+    #[error("{run}: another vilcap process is running this run (its lock {lock} is held)")]
+    Busy { run: String, lock: String },
+    #[error("{run}: the run is complete (done); there is nothing to resume")]
+    Complete { run: String },
+}
+
+/// Everything about a session that is not the plan or the rig.
+pub struct RunOptions {
+    pub pause: PauseBehavior,
+    pub suspend: SuspendPolicy,
+    pub observer: Option<Observer>,
+    pub progress: Option<indicatif::ProgressBar>,
+    pub inbox: ControlInbox,
+    pub storage: Arc<dyn Storage>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            pause: PauseBehavior::Exit,
+            suspend: SuspendPolicy::default(),
+            observer: None,
+            progress: None,
+            inbox: ControlInbox::new(),
+            storage: Arc::new(RealStorage),
+        }
+    }
+}
+
+pub struct RunResult {
+    pub run: RunDir,
+    pub outcome: SessionOutcome,
+    /// The simulated devices' handles (dry runs), for checking the rig's state.
+    pub sim: Option<SimHandles>,
+    /// Clock time the session took (virtual in a dry run).
+    pub clock_secs: f64,
+}
+
+pub fn software() -> Software {
+    Software { version: env!("CARGO_PKG_VERSION").to_string(), git_hash: env!("VILCAP_GIT_HASH").to_string() }
+}
+
+/// Hold the run's lock for the session: `vilcap pause RUN` and friends look at it to
+/// tell a live run from a dead one.
+pub fn lock_run(run: &RunDir) -> Result<File, RunError> {
+    let path = run.lock_path();
+    let file = File::options().create(true).truncate(false).write(true).open(&path).map_err(|e| RecordsError::io(&path, "open lock", e))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => {
+            Err(RunError::Busy { run: run.path.display().to_string(), lock: path.display().to_string() })
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(RecordsError::io(&path, "lock", e).into()),
+    }
+}
+
+/// Whether a live process holds the run's lock.
+pub fn is_live(run: &RunDir) -> bool {
+    match File::options().write(true).open(run.lock_path()) {
+        Ok(f) => matches!(f.try_lock(), Err(std::fs::TryLockError::WouldBlock)),
+        Err(_) => false,
+    }
+}
+
+struct Devices {
+    set: DeviceSet,
+    sim: Option<SimHandles>,
+    clock: Arc<dyn Clock>,
+    virtual_clock: Option<VirtualClock>,
+}
+
+/// The devices a rig names. A dry run simulates every one on a virtual clock; a real
+/// capture needs a driver for each (only the plain simulators are in this build: the
+/// serial, camera and window drivers arrive with their issues).
+fn devices_for(rig: &RigFile, dry_run: bool, seed: u64, initial: PanTiltPosition) -> Result<Devices, RunError> {
+    if dry_run {
+        let vc = VirtualClock::new();
+        let clock: Arc<dyn Clock> = Arc::new(vc.clone());
+        let sim = build_sim_rig(rig, seed, initial, clock.clone());
+        return Ok(Devices {
+            set: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
+            sim: Some(sim.handles),
+            clock,
+            virtual_clock: Some(vc),
+        });
+    }
+    let mut missing = Vec::new();
+    if rig.pan_tilt.driver != PanTiltDriver::Sim {
+        missing.push(format!("pan_tilt driver {:?}", rig.pan_tilt.driver));
+    }
+    if rig.projector.driver != ProjectorDriver::Sim {
+        missing.push(format!("projector driver {:?}", rig.projector.driver));
+    }
+    for c in &rig.cameras {
+        if c.driver != CameraDriver::Sim {
+            missing.push(format!("camera {} driver {:?}", c.name, c.driver));
+        }
+    }
+    if !missing.is_empty() {
+        return Err(RunError::Rig(format!(
+            "rig {}: no driver in this build for {} (use `vilcap dry-run` to simulate it)",
+            rig.name,
+            missing.join(", ")
+        )));
+    }
+    // A capture on the plain simulated rig runs on the wall clock, as a real one would.
+    let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
+    let sim = build_sim_rig(rig, seed, initial, clock.clone());
+    Ok(Devices {
+        set: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
+        sim: Some(sim.handles),
+        clock,
+        virtual_clock: None,
+    })
+}
+
+/// Start a new run of `plan` on `rig` in a new folder under `runs_root`.
+pub fn start_run(plan: &Plan, rig: &LoadedRig, runs_root: &Path, dry_run: bool, opts: RunOptions) -> Result<RunResult, RunError> {
+    let run = RunDir::create(runs_root, &plan.sequence_name)?;
+    start_run_in(run, plan, rig, dry_run, opts)
+}
+
+/// Start a new run in an existing, empty run folder (the CLI creates it first so the
+/// log can go there from the start).
+pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, opts: RunOptions) -> Result<RunResult, RunError> {
+    let _lock = lock_run(&run)?;
+    write_atomic(&*opts.storage, &run.abs(RIG_COPY), rig.text.as_bytes())?;
+    let park = park_position(&rig.rig);
+    let devices = devices_for(&rig.rig, dry_run, plan.seed, park)?;
+    let name = run.name.clone();
+    let (setup, sim, clock) = setup(run.clone(), plan.clone(), rig.rig.clone(), devices, dry_run, opts);
+    let started = clock.now();
+    let outcome = Session::start_new(setup, &name)?;
+    Ok(RunResult { run, outcome, sim, clock_secs: clock.now().secs_since(started) })
+}
+
+fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, opts: RunOptions) -> (SessionSetup, Option<SimHandles>, Arc<dyn Clock>) {
+    let setup = SessionSetup {
+        run,
+        plan,
+        rig,
+        devices: d.set,
+        clock: d.clock.clone(),
+        virtual_clock: d.virtual_clock,
+        storage: opts.storage,
+        inbox: opts.inbox,
+        pause: opts.pause,
+        suspend: opts.suspend,
+        observer: opts.observer,
+        progress: opts.progress,
+        software: software(),
+        dry_run,
+    };
+    (setup, d.sim, d.clock)
+}
+
+fn park_position(rig: &RigFile) -> PanTiltPosition {
+    PanTiltPosition {
+        pan_rad: rig.pan_tilt.park_pan_deg.unwrap_or(0.0).to_radians(),
+        tilt_rad: rig.pan_tilt.park_tilt_deg.unwrap_or(0.0).to_radians(),
+    }
+}
+
+/// The run's own copy of its rig file, checked against the hash its plan recorded.
+pub fn run_rig(run: &RunDir, plan: &Plan) -> Result<RigFile, RunError> {
+    let path = run.abs(RIG_COPY);
+    let text = std::fs::read_to_string(&path).map_err(|e| RecordsError::io(&path, "read rig copy", e))?;
+    let hash = ContentHash::of(text.as_bytes());
+    if hash != plan.rig_sha256 {
+        return Err(RunError::Rig(format!("{}: hashes to {hash}, but the run was planned on {}", path.display(), plan.rig_sha256)));
+    }
+    RigFile::parse(&text, &path.display().to_string()).map_err(|e| RunError::Rig(e.to_string()))
+}
+
+/// Close a crashed run's records (torn last line, partial pose, orphaned files) and
+/// leave it resumable. Also used by `resume` on a run that was not closed.
+pub fn recover_run(run: &RunDir, storage: &dyn Storage) -> Result<RecoverReport, RunError> {
+    let _lock = lock_run(run)?;
+    let report = recover(run, storage)?;
+    if !report.already_closed {
+        if let Ok(mut m) = read_manifest(run) {
+            m.state = RunState::Interrupted;
+            m.pid = None;
+            m.reason = Some("recovered after the process ended without closing the run".into());
+            m.updated_utc = crate::records::utc_now_string();
+            write_manifest(storage, run, &m)?;
+        }
+    }
+    Ok(report)
+}
+
+/// Make the rig safe after a crash: bring the devices up and take the cleanup path
+/// without any motion (blank, halt, torque as configured, cameras stopped).
+pub fn make_rig_safe(run: &RunDir) -> Result<(), RunError> {
+    let replayed = replay(run)?;
+    let rig = run_rig(run, &replayed.plan)?;
+    let dry_run = is_dry_run(run)?;
+    let d = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress))?;
+    let active = crate::engine::devices::bring_up(d.set, &d.clock).map_err(|e| RunError::Rig(e.to_string()))?;
+    crate::engine::devices::cleanup(
+        active,
+        &crate::engine::devices::CleanupOptions { park: None, torque_after: rig.pan_tilt.torque_after_run },
+        &d.clock,
+    )
+    .map_err(|e| RunError::Rig(e.to_string()))?;
+    Ok(())
+}
+
+fn is_dry_run(run: &RunDir) -> Result<bool, RunError> {
+    let contents = crate::records::read_journal(&run.journal_path())?;
+    Ok(contents
+        .docs
+        .iter()
+        .find_map(|d| match d {
+            crate::records::Document::Start(s) => Some(s.dry_run),
+            _ => None,
+        })
+        .unwrap_or(true))
+}
+
+/// Continue a run from its last committed pose, recovering it first if its last
+/// session did not close it.
+pub fn resume_run(run: &RunDir, opts: RunOptions) -> Result<RunResult, RunError> {
+    let replayed = replay(run)?;
+    if replayed.uncommitted_tail || replayed.progress.last_exit.is_none() {
+        // Run recovery under the lock (it refuses a live run), then release it for
+        // the session, which takes it again.
+        let report = recover_run(run, &*opts.storage)?;
+        tracing::info!(
+            "recovered {}: {} torn bytes, {} uncommitted documents, {} orphaned files removed",
+            run.path.display(),
+            report.torn_bytes,
+            report.uncommitted_docs,
+            report.orphans_removed.len()
+        );
+    }
+    let _lock = lock_run(run)?;
+    let replayed = replay(run)?;
+    if replayed.progress.last_exit == Some(ExitStatus::Done) {
+        return Err(RunError::Complete { run: run.path.display().to_string() });
+    }
+    let rig = run_rig(run, &replayed.plan)?;
+    let dry_run = is_dry_run(run)?;
+    let devices = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress))?;
+    let (setup, sim, clock) = setup(run.clone(), replayed.plan.clone(), rig, devices, dry_run, opts);
+    let started = clock.now();
+    let outcome = Session::resume(setup, replayed.progress, "resumed")?;
+    Ok(RunResult { run: run.clone(), outcome, sim, clock_secs: clock.now().secs_since(started) })
+}

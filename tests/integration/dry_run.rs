@@ -1,0 +1,26 @@
+//! The demo dry run, end to end through the real engine on the plain simulators.
+
+use crate::support::demo_plan;
+use vilcap::records::{read_journal, Document, ExitStatus};
+use vilcap::runner::{start_run, RunOptions};
+
+#[test]
+fn the_demo_dry_run_completes_every_pose_and_its_schedule_matches_the_plan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (plan, rig) = demo_plan();
+    let result = start_run(&plan, &rig, tmp.path(), true, RunOptions::default()).unwrap();
+    assert_eq!(result.outcome.exit, ExitStatus::Done, "{}", result.outcome.reason);
+    assert_eq!(result.outcome.poses_done, plan.totals.poses);
+    let journal = read_journal(&result.run.journal_path()).unwrap();
+    let checkpoints = journal.docs.iter().filter(|d| matches!(d, Document::Checkpoint(_))).count();
+    let frames = journal.docs.iter().filter(|d| matches!(d, Document::Event(e) if e.stream == "frames")).count();
+    assert_eq!(checkpoints, plan.totals.poses);
+    assert_eq!(frames, plan.totals.frames);
+    assert!(matches!(journal.docs.last(), Some(Document::Stop(s)) if s.exit_status == ExitStatus::Done));
+    // Every pose's result was written, and the simulated rig ended safe.
+    for i in 0..plan.totals.poses {
+        assert!(result.run.abs(&result.run.pose_result_rel_path(i, "cam0")).exists(), "pose {i} result");
+    }
+    let sim = result.sim.unwrap();
+    assert!(sim.projector.state().blank);
+}
