@@ -3,6 +3,7 @@
 //! The library holds everything but argument parsing: sequences and plans, the
 //! capture engine, run records, benchmarks. The `vilcap` binary is a thin shell.
 
+pub mod bench;
 pub mod crash;
 pub mod embedded;
 pub mod engine;

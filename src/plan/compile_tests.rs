@@ -171,6 +171,7 @@ fn free_bytes_measures_the_nearest_existing_ancestor() {
     let fx = Fixture::new();
     let free = free_bytes(&fx.path().join("runs/not/yet")).expect("statvfs");
     assert!(free > 0, "a writable temp folder has some free space");
+    assert!(free_bytes(std::path::Path::new("no/such/relative/runs")).is_ok(), "falls back to the current folder");
     assert_eq!(human_bytes(123456), "120.6 KiB");
     assert_eq!(human_bytes(1000), "1000 B");
 }

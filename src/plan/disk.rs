@@ -53,7 +53,8 @@ pub fn check_disk(plan: &Plan, runs_root: &Path, free_bytes: u64) -> Result<(), 
 /// nearest existing ancestor (the run root need not exist yet).
 pub fn free_bytes(path: &Path) -> std::io::Result<u64> {
     let mut at = path;
-    while !at.exists() {
+    // A relative path's last ancestor is "", which is the current folder.
+    while !at.as_os_str().is_empty() && !at.exists() {
         at = at.parent().ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "no existing ancestor"))?;
     }
     let at = if at.as_os_str().is_empty() { Path::new(".") } else { at };

@@ -3,3 +3,7 @@
 mod support;
 
 mod dry_run;
+mod engine_states;
+mod exit_states;
+mod interruptions;
+mod suspend;

@@ -62,3 +62,62 @@ count = 1
 chooser = "farthest-first"
 views_deg = [[60.0, 0.0], [-60.0, 5.0]]
 "#;
+
+// ---- Added for the engine, interruption, exit-state and suspend tests. ----
+
+/// The TWO_POSES plan, its sequence file written into `dir`.
+pub fn two_poses_plan(dir: &Path) -> (Plan, LoadedRig) {
+    plan_from_text(dir, "two-poses", TWO_POSES)
+}
+
+/// The one run folder under `runs_root` (for a session that returned an error and so
+/// no `RunResult`).
+pub fn single_run_dir(runs_root: &Path) -> vilcap::records::RunDir {
+    let dirs: Vec<PathBuf> = std::fs::read_dir(runs_root)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    assert_eq!(dirs.len(), 1, "expected exactly one run folder under {}: {dirs:?}", runs_root.display());
+    vilcap::records::RunDir::open(&dirs[0]).unwrap()
+}
+
+/// Every file under `dir` (recursively), `/`-separated relative path → sha256 of its bytes.
+pub fn tree_hashes(dir: &Path) -> std::collections::BTreeMap<String, String> {
+    use sha2::Digest;
+    fn walk(base: &Path, dir: &Path, out: &mut std::collections::BTreeMap<String, String>) {
+        if !dir.is_dir() {
+            return;
+        }
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(base, &path, out);
+            } else {
+                let rel = path.strip_prefix(base).unwrap().to_string_lossy().replace('\\', "/");
+                let bytes = std::fs::read(&path).unwrap();
+                out.insert(rel, hex::encode(sha2::Sha256::digest(&bytes)));
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// An observer that counts every observation (1-based) and, at observation `k`, returns
+/// `act()`; every other observation continues. `seen` receives the running count.
+pub fn act_at(
+    k: usize,
+    seen: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+    mut act: impl FnMut() -> vilcap::engine::ObserverAction + Send + 'static,
+) -> vilcap::engine::Observer {
+    Box::new(move |_o| {
+        let n = seen.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        if n == k {
+            act()
+        } else {
+            vilcap::engine::ObserverAction::Continue
+        }
+    })
+}

@@ -1,0 +1,28 @@
+//! `vilcap bench <area>`: every figure an issue names, measured when the command runs.
+
+pub mod engine;
+pub mod figure;
+
+pub use figure::{Bound, Figure, Kind};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Area {
+    Engine,
+}
+
+impl Area {
+    pub const ALL: [Area; 1] = [Area::Engine];
+    pub fn name(self) -> &'static str {
+        match self {
+            Area::Engine => "engine",
+        }
+    }
+}
+
+/// Measure an area's figures in a scratch folder of its own (never the source tree).
+pub fn run_area(area: Area, accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
+    let scratch = tempfile::Builder::new().prefix(&format!("vilcap-bench-{}-", area.name())).tempdir().map_err(|e| e.to_string())?;
+    match area {
+        Area::Engine => engine::figures(accuracy, timing, scratch.path()),
+    }
+}

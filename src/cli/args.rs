@@ -1,0 +1,146 @@
+//! The command line, documented once here; clap generates the help from it.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(name = "vilcap", version, about = "Robotic virtual-illumination capture: plan, run, resume and inspect captures")]
+pub struct Cli {
+    #[command(flatten)]
+    pub global: Global,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Args)]
+pub struct Global {
+    /// Where run folders are written.
+    #[arg(long, global = true, env = "VILCAP_RUNS_ROOT", default_value = "runs")]
+    pub runs_root: PathBuf,
+    /// Where rig files and calibrations live (`<root>/<rig>/rig.toml`).
+    #[arg(long, global = true, env = "VILCAP_CALIBRATION_ROOT", default_value = "calibration")]
+    pub calibration_root: PathBuf,
+    /// More log output (debug).
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
+    /// Only warnings and errors, and no progress bars.
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Compile a sequence to its plan and print it: counts, ETA, disk needed. Touches no device.
+    Plan(PlanArgs),
+    /// Run a sequence against the simulated rig on a virtual clock (the embedded demo by default).
+    DryRun(RunArgs),
+    /// Run a sequence on the rig's devices, in real time.
+    Capture(CaptureArgs),
+    /// Continue a run: a live one is told to resume; a stopped, paused or crashed one is continued here.
+    Resume(ResumeArgs),
+    /// Close a crashed run's records (torn line, partial pose, orphaned files) and make the rig safe.
+    Recover(RunRef),
+    /// Pause a running capture at its next checkpoint.
+    Pause(ControlArgs),
+    /// Stop a running capture: clean up; the run is not complete (resumable).
+    Stop(ControlArgs),
+    /// Abort a running capture: clean up; the run failed (resumable).
+    Abort(ControlArgs),
+    /// Halt a running capture now: make safe without any cleanup motion.
+    Halt(ControlArgs),
+    /// Summarise a run: steps, frames, timings, errors; optional PNG plots.
+    Report(ReportArgs),
+    /// List the devices a rig file names and whether each answers.
+    Devices(DevicesArgs),
+    /// Print the figures every issue asks for, each measured now.
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The sequence file (TOML); the embedded demo when absent.
+    pub sequence: Option<PathBuf>,
+    /// Plan for a real capture (raw frames kept by default) rather than a dry run.
+    #[arg(long)]
+    pub capture: bool,
+    /// Print every step, not only the poses.
+    #[arg(long)]
+    pub steps: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The sequence file (TOML); the embedded demo when absent.
+    pub sequence: Option<PathBuf>,
+    /// Name of the run folder (`<name>-<id>`); the sequence's name by default.
+    #[arg(long)]
+    pub name: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct CaptureArgs {
+    /// The sequence file (TOML).
+    pub sequence: PathBuf,
+    /// Name of the run folder (`<name>-<id>`); the sequence's name by default.
+    #[arg(long)]
+    pub name: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct RunRef {
+    /// The run folder.
+    pub run: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ResumeArgs {
+    /// The run folder.
+    pub run: PathBuf,
+    /// Why (recorded in the journal).
+    #[arg(long, default_value = "resumed by operator")]
+    pub reason: String,
+}
+
+#[derive(Debug, Args)]
+pub struct ControlArgs {
+    /// The run folder of a running capture.
+    pub run: PathBuf,
+    /// Why (recorded in the journal).
+    #[arg(long, default_value = "requested by operator")]
+    pub reason: String,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The run folder.
+    pub run: PathBuf,
+    /// Also write PNG plots into this folder.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct DevicesArgs {
+    /// A rig name (`<calibration root>/<name>/rig.toml`) or a rig file path; the embedded sim rig when absent.
+    #[arg(long)]
+    pub rig: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchArea {
+    All,
+    Engine,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Which area's figures.
+    #[arg(value_enum)]
+    pub area: BenchArea,
+    /// Only the accuracy figures (what CI judges).
+    #[arg(long, conflicts_with = "timing")]
+    pub accuracy: bool,
+    /// Only the timing figures.
+    #[arg(long)]
+    pub timing: bool,
+}

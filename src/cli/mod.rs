@@ -1,0 +1,12 @@
+//! The `vilcap` command line: argument parsing and the commands, over the library.
+
+pub mod args;
+pub mod bench_cmd;
+pub mod control_cmd;
+pub mod devices_cmd;
+pub mod exit;
+pub mod load;
+pub mod logging;
+pub mod plan_cmd;
+pub mod report;
+pub mod run_cmd;

@@ -1,0 +1,25 @@
+//! `vilcap plan SEQ`: print the plan without touching hardware.
+
+use crate::cli::args::{Global, PlanArgs};
+use crate::cli::load::load_plan;
+use anyhow::Result;
+use std::process::ExitCode;
+use vilcap::plan::{summary, Segment};
+
+pub fn run(args: &PlanArgs, global: &Global) -> Result<ExitCode> {
+    let (plan, _rig) = load_plan(args.sequence.as_deref(), global, !args.capture)?;
+    print!("{}", summary(&plan));
+    if args.steps {
+        for segment in &plan.segments {
+            if let Segment::Fixed { poses } = segment {
+                for pose in poses {
+                    println!("pose {} (starts at {:.3} s):", pose.index, pose.start.secs_f64());
+                    for step in &pose.steps {
+                        println!("  {}", serde_json::to_string(step)?);
+                    }
+                }
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

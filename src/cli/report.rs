@@ -1,0 +1,123 @@
+//! `vilcap report RUN`: what a run did, from its journal: steps, frames, timings and
+//! errors, as text, and optionally as PNG bar charts.
+
+use crate::cli::args::ReportArgs;
+use anyhow::{Context, Result};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::ExitCode;
+use vilcap::records::{read_journal, read_manifest, Document, EventData, RunDir};
+
+struct PoseRow {
+    index: usize,
+    frames: usize,
+    saturated: u64,
+    clock_end_secs: f64,
+    planned_end_secs: f64,
+    mean_value: f64,
+}
+
+pub fn run(args: &ReportArgs) -> Result<ExitCode> {
+    let run = RunDir::open(&args.run)?;
+    let journal = read_journal(&run.journal_path())?;
+    let docs = journal.committed();
+    let manifest = read_manifest(&run).ok();
+    let mut rows: BTreeMap<usize, PoseRow> = BTreeMap::new();
+    let mut problems = Vec::new();
+    let mut planned = (0usize, 0usize, 0usize);
+    for doc in docs {
+        match doc {
+            Document::Start(s) => planned = (s.planned_poses, s.planned_steps, s.planned_frames),
+            Document::Event(e) => {
+                let row = rows.entry(e.pose_index).or_insert(PoseRow {
+                    index: e.pose_index,
+                    frames: 0,
+                    saturated: 0,
+                    clock_end_secs: 0.0,
+                    planned_end_secs: 0.0,
+                    mean_value: 0.0,
+                });
+                match &e.data {
+                    EventData::Frame { saturated_pixels, .. } => {
+                        row.frames += 1;
+                        row.saturated += saturated_pixels;
+                    }
+                    EventData::PoseResult { mean_value, .. } => {
+                        row.mean_value = *mean_value;
+                        row.clock_end_secs = e.timestamps.clock.secs_f64();
+                    }
+                }
+            }
+            Document::Checkpoint(c) => {
+                if let Some(row) = rows.get_mut(&c.pose_index) {
+                    row.planned_end_secs = c.planned_end.secs_f64();
+                }
+            }
+            Document::Interruption(i) => problems.push(format!("{:?} at pose {:?}: {}", i.what, i.pose_index, i.reason)),
+            Document::Stop(s) => problems.push(format!("session ended {:?}: {}", s.exit_status, s.reason)),
+            Document::Choice(_) | Document::Descriptor(_) => {}
+        }
+    }
+    println!("run {}", run.path.display());
+    if let Some(m) = &manifest {
+        println!("state {:?}, exit {:?}", m.state, m.exit_status);
+    }
+    let frames: usize = rows.values().map(|r| r.frames).sum();
+    println!("poses {}/{}, frames {}/{}, planned steps {}", rows.len(), planned.0, frames, planned.2, planned.1);
+    if journal.torn_tail || journal.committed_docs < journal.docs.len() {
+        println!("WARNING: the journal has an uncommitted tail; run `vilcap recover` on it");
+    }
+    println!("{:>5} {:>7} {:>10} {:>12} {:>12} {:>14}", "pose", "frames", "saturated", "clock_end_s", "planned_s", "mean_H_cps");
+    for r in rows.values() {
+        println!(
+            "{:>5} {:>7} {:>10} {:>12.3} {:>12.3} {:>14.1}",
+            r.index, r.frames, r.saturated, r.clock_end_secs, r.planned_end_secs, r.mean_value
+        );
+    }
+    println!("events and errors:");
+    for p in &problems {
+        println!("  {p}");
+    }
+    if let Some(dir) = &args.png {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut previous = 0.0;
+        let durations: Vec<f64> = rows
+            .values()
+            .map(|r| {
+                let d = r.clock_end_secs - previous;
+                previous = r.clock_end_secs;
+                d
+            })
+            .collect();
+        bar_chart(&dir.join("pose_durations_secs.png"), &durations)?;
+        bar_chart(&dir.join("pose_mean_values.png"), &rows.values().map(|r| r.mean_value).collect::<Vec<_>>())?;
+        bar_chart(&dir.join("frames_per_pose.png"), &rows.values().map(|r| r.frames as f64).collect::<Vec<_>>())?;
+        bar_chart(&dir.join("saturated_pixels_per_pose.png"), &rows.values().map(|r| r.saturated as f64).collect::<Vec<_>>())?;
+        println!("plots written to {}", dir.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// One bar per pose, scaled to the largest value; the file name says what is plotted
+/// and the text report gives the numbers.
+fn bar_chart(path: &Path, values: &[f64]) -> Result<()> {
+    let (w, h) = (640u32, 240u32);
+    let mut img = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    let max = values.iter().cloned().fold(0.0f64, f64::max);
+    let n = values.len().max(1) as u32;
+    let slot = (w - 20) / n;
+    for (i, v) in values.iter().enumerate() {
+        let bar_h = if max > 0.0 { ((v.max(0.0) / max) * (h - 20) as f64) as u32 } else { 0 };
+        let x0 = 10 + i as u32 * slot;
+        for x in x0..(x0 + slot.saturating_sub(2).max(1)).min(w) {
+            for y in (h - 10 - bar_h)..(h - 10) {
+                img.put_pixel(x, y, image::Rgb([40, 90, 160]));
+            }
+        }
+    }
+    for x in 0..w {
+        img.put_pixel(x, h - 10, image::Rgb([0, 0, 0]));
+    }
+    img.save(path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
