@@ -2,7 +2,7 @@
 //! (every one simulated in a dry run), the clock, and the recovery a resume needs.
 //! The CLI, the tests and the benchmarks all start runs through here.
 
-use crate::engine::replay::{replay, ReplayError};
+use crate::engine::replay::{read_plan_file, replay, PlanFile, ReplayError, PLAN_FILE};
 use crate::engine::session::initial_pan_tilt;
 use crate::engine::{
     ControlInbox, DeviceSet, EngineError, Observer, PauseBehavior, Session, SessionOutcome, SessionSetup, Software,
@@ -159,6 +159,11 @@ pub fn start_run(plan: &Plan, rig: &LoadedRig, runs_root: &Path, dry_run: bool, 
 /// log can go there from the start).
 pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, opts: RunOptions) -> Result<RunResult, RunError> {
     let _lock = lock_run(&run)?;
+    // The plan first: from the moment it is on disk the folder is a run that
+    // `recover` and `resume` can finish, whatever happens next.
+    let plan_file = PlanFile { dry_run, plan: plan.clone() };
+    let plan_json = serde_json::to_vec_pretty(&plan_file).map_err(|e| RunError::Rig(format!("serialising the plan: {e}")))?;
+    write_atomic(&*opts.storage, &run.abs(PLAN_FILE), &plan_json)?;
     write_atomic(&*opts.storage, &run.abs(RIG_COPY), rig.text.as_bytes())?;
     let park = park_position(&rig.rig);
     let devices = devices_for(&rig.rig, dry_run, plan.seed, park)?;
@@ -211,17 +216,53 @@ pub fn run_rig(run: &RunDir, plan: &Plan) -> Result<RigFile, RunError> {
 /// leave it resumable. Also used by `resume` on a run that was not closed.
 pub fn recover_run(run: &RunDir, storage: &dyn Storage) -> Result<RecoverReport, RunError> {
     let _lock = lock_run(run)?;
-    let report = recover(run, storage)?;
-    if !report.already_closed {
-        if let Ok(mut m) = read_manifest(run) {
-            m.state = RunState::Interrupted;
-            m.pid = None;
-            m.reason = Some("recovered after the process ended without closing the run".into());
-            m.updated_utc = crate::records::utc_now_string();
-            write_manifest(storage, run, &m)?;
-        }
+    if !run.journal_path().exists() {
+        // Cut short between its plan and its first document: an empty journal makes
+        // it an ordinary run that has not started.
+        crate::records::Journal::create(&run.journal_path())?;
     }
+    let report = recover(run, storage)?;
+    let replayed = replay(run)?;
+    let (state, exit, reason) = match replayed.progress.last_exit.filter(|_| report.already_closed) {
+        // The process died after closing its records: the manifest may lag behind.
+        Some(exit) => (manifest_state(exit), Some(exit), "closed by its last session".to_string()),
+        None => (RunState::Interrupted, None, "recovered after the process ended without closing the run".to_string()),
+    };
+    let mut m = read_manifest(run).unwrap_or_else(|_| crate::records::Manifest {
+        format_version: crate::records::MANIFEST_FORMAT_VERSION,
+        run_id: run.id.clone(),
+        run_name: run.name.clone(),
+        state,
+        pid: None,
+        sequence_source: replayed.plan.sequence_source.clone(),
+        rig_name: replayed.plan.rig_name.clone(),
+        poses_planned: replayed.plan.totals.poses,
+        poses_done: 0,
+        events_committed: 0,
+        exit_status: None,
+        reason: None,
+        updated_utc: String::new(),
+    });
+    m.state = state;
+    m.exit_status = exit;
+    m.pid = None;
+    m.poses_done = replayed.progress.committed_poses.len();
+    m.events_committed = replayed.progress.next_seq.saturating_sub(1);
+    m.reason = Some(reason);
+    m.updated_utc = crate::records::utc_now_string();
+    write_manifest(storage, run, &m)?;
     Ok(report)
+}
+
+fn manifest_state(exit: ExitStatus) -> RunState {
+    match exit {
+        ExitStatus::Done => RunState::Done,
+        ExitStatus::Stopped => RunState::Stopped,
+        ExitStatus::Halted => RunState::Halted,
+        ExitStatus::Paused => RunState::Paused,
+        ExitStatus::Failed => RunState::Failed,
+        ExitStatus::Broken => RunState::Broken,
+    }
 }
 
 /// Make the rig safe after a crash: bring the devices up and take the cleanup path
@@ -242,15 +283,7 @@ pub fn make_rig_safe(run: &RunDir) -> Result<(), RunError> {
 }
 
 fn is_dry_run(run: &RunDir) -> Result<bool, RunError> {
-    let contents = crate::records::read_journal(&run.journal_path())?;
-    Ok(contents
-        .docs
-        .iter()
-        .find_map(|d| match d {
-            crate::records::Document::Start(s) => Some(s.dry_run),
-            _ => None,
-        })
-        .unwrap_or(true))
+    Ok(read_plan_file(run)?.dry_run)
 }
 
 /// Continue a run from its last committed pose, recovering it first if its last
@@ -279,6 +312,10 @@ pub fn resume_run(run: &RunDir, opts: RunOptions) -> Result<RunResult, RunError>
     let devices = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress))?;
     let (setup, sim, clock) = setup(run.clone(), replayed.plan.clone(), rig, devices, dry_run, opts);
     let started = clock.now();
-    let outcome = Session::resume(setup, replayed.progress, "resumed")?;
+    let outcome = if replayed.started {
+        Session::resume(setup, replayed.progress, "resumed")?
+    } else {
+        Session::start_over(setup, &run.name)?
+    };
     Ok(RunResult { run: run.clone(), outcome, sim, clock_secs: clock.now().secs_since(started) })
 }

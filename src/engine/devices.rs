@@ -22,14 +22,6 @@ pub struct ActiveRig {
     pub cameras: Vec<Active<Box<dyn Camera>>>,
 }
 
-impl ActiveRig {
-    pub fn infos(&self) -> Vec<DeviceInfo> {
-        let mut v = vec![self.pan_tilt.info(), self.projector.info()];
-        v.extend(self.cameras.iter().map(|c| c.info()));
-        v
-    }
-}
-
 fn up<D: vilcap_api::Lifecycle>(device: D) -> Result<Active<D>, DeviceError> {
     let inactive = Unconfigured::new(device).configure().map_err(|f| f.error)?;
     match inactive.activate() {

@@ -6,6 +6,9 @@ use crate::records::{read_journal, ChoiceDoc, Document, ExitStatus, RecordsError
 use std::collections::{BTreeMap, BTreeSet};
 use vilcap_api::PanTiltPosition;
 
+/// The plan as compiled, written before the journal's first document.
+pub const PLAN_FILE: &str = "plan.json";
+
 #[derive(Debug, Clone, Default)]
 pub struct Progress {
     pub committed_poses: BTreeSet<usize>,
@@ -28,6 +31,9 @@ pub struct Replayed {
     pub plan: Plan,
     pub run_id: String,
     pub progress: Progress,
+    /// Whether the start document is committed. A run whose first append was torn has
+    /// only its `plan.json`; resuming it starts it.
+    pub started: bool,
     /// Documents after the last commit boundary (a partial pose) or a torn line.
     pub uncommitted_tail: bool,
 }
@@ -36,12 +42,31 @@ pub struct Replayed {
 pub enum ReplayError {
     #[error(transparent)]
     Records(#[from] RecordsError),
-    #[error("{path}: the journal has no start document")]
+    #[error("{path}: the journal has no start document and the run has no plan.json")]
     NoStart { path: String },
+    #[error("{path}: {reason}")]
+    BadPlan { path: String, reason: String },
+}
+
+/// What `plan.json` holds: the plan as compiled, and whether it runs on simulators.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct PlanFile {
+    pub dry_run: bool,
+    pub plan: Plan,
+}
+
+pub fn read_plan_file(run: &RunDir) -> Result<PlanFile, ReplayError> {
+    let path = run.abs(PLAN_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|_| ReplayError::NoStart { path: run.path.display().to_string() })?;
+    serde_json::from_str(&text).map_err(|e| ReplayError::BadPlan { path: path.display().to_string(), reason: e.to_string() })
 }
 
 pub fn replay(run: &RunDir) -> Result<Replayed, ReplayError> {
-    let contents = read_journal(&run.journal_path())?;
+    let contents = if run.journal_path().exists() {
+        read_journal(&run.journal_path())?
+    } else {
+        crate::records::JournalContents { docs: Vec::new(), committed_docs: 0, committed_len_bytes: 0, total_len_bytes: 0, torn_tail: false }
+    };
     let uncommitted_tail = contents.torn_tail || contents.committed_docs < contents.docs.len();
     let docs = &contents.docs[..contents.committed_docs];
     let mut plan = None;
@@ -69,6 +94,13 @@ pub fn replay(run: &RunDir) -> Result<Replayed, ReplayError> {
             Document::Interruption(_) | Document::Descriptor(_) => {}
         }
     }
-    let plan = plan.ok_or_else(|| ReplayError::NoStart { path: run.journal_path().display().to_string() })?;
-    Ok(Replayed { plan, run_id, progress: p, uncommitted_tail })
+    let started = plan.is_some();
+    let plan = match plan {
+        Some(plan) => plan,
+        None => {
+            run_id = run.id.clone();
+            read_plan_file(run)?.plan
+        }
+    };
+    Ok(Replayed { plan, run_id, progress: p, started, uncommitted_tail })
 }

@@ -150,9 +150,20 @@ impl Session {
     /// Start a new run in `setup.run` (an empty run folder) and execute it.
     pub fn start_new(setup: SessionSetup, run_name: &str) -> Flow<SessionOutcome> {
         let journal = Journal::create(&setup.run.journal_path())?;
+        Session::start_with(setup, run_name, journal)
+    }
+
+    /// Start a run whose journal exists but holds no committed document (its first
+    /// append was cut short by a crash, and recovery emptied it).
+    pub fn start_over(setup: SessionSetup, run_name: &str) -> Flow<SessionOutcome> {
+        let journal = Journal::open_append(&setup.run.journal_path())?;
+        Session::start_with(setup, run_name, journal)
+    }
+
+    fn start_with(setup: SessionSetup, run_name: &str, journal: Journal) -> Flow<SessionOutcome> {
         let (mut s, devices, software, dry_run) = Session::from_setup(setup, Progress::fresh());
         s.journal = Some(journal);
-        s.execute(devices, |s, rig| {
+        s.execute(devices, |s, infos| {
             let plan = s.plan.clone();
             let start = Document::Start(StartDoc {
                 format_version: JOURNAL_FORMAT_VERSION,
@@ -167,7 +178,7 @@ impl Session {
                     git_hash: software.git_hash.clone(),
                     rig_sha256: plan.rig_sha256.clone(),
                     calibration_sha256: plan.calibration_sha256.clone(),
-                    devices: rig.infos(),
+                    devices: infos.to_vec(),
                 },
                 plan,
                 wall_utc: utc_now_string(),
@@ -277,10 +288,15 @@ impl Session {
     fn execute(
         mut self,
         devices: DeviceSet,
-        open: impl FnOnce(&mut Session, &ActiveRig) -> Flow<()>,
+        open: impl FnOnce(&mut Session, &[vilcap_api::DeviceInfo]) -> Flow<()>,
     ) -> Flow<SessionOutcome> {
         self.event(EngineEvent::Start);
         self.inbox.watch_file(&self.run.control_path());
+        // Records open before the devices come up, so a failed bring-up is a run with
+        // a start and a stop that says why.
+        let mut infos = vec![devices.pan_tilt.info(), devices.projector.info()];
+        infos.extend(devices.cameras.iter().map(|c| c.info()));
+        open(&mut self, &infos)?;
         let mut rig = match bring_up(devices, &self.clock) {
             Ok(rig) => rig,
             Err(e) => {
@@ -294,7 +310,6 @@ impl Session {
             self.reason = format!("soft limits: {e}");
             self.event(EngineEvent::Fault);
         }
-        open(&mut self, &rig)?;
         self.manifest(RunState::Running, None)?;
         if let Some(pb) = &self.progress {
             pb.set_length(self.plan.totals.poses as u64);
@@ -709,12 +724,7 @@ impl Session {
                     return self.close(ExitStatus::Broken).map(Some);
                 }
                 tracing::info!("paused; `vilcap resume {}` continues", self.run.path.display());
-                Ok(Some(SessionOutcome {
-                    exit: ExitStatus::Paused,
-                    state: EngineState::Paused,
-                    poses_done: self.p.committed_poses.len(),
-                    reason,
-                }))
+                self.close(ExitStatus::Paused).map(Some)
             }
             PauseBehavior::WaitForResume => {
                 eprintln!("paused; run `vilcap resume {}` in another terminal to continue", self.run.path.display());

@@ -4,10 +4,12 @@
 //! - Raw frame (`vilcap_kind` = "frame"): one f32 channel per sample component, `Y`
 //!   for mono and Bayer formats (the mosaic as delivered, not demosaiced) and `R`,
 //!   `G`, `B` for rgb16. Every u16 is exactly representable in f32, so the file
-//!   holds the sensor counts bit for bit. Layer attributes: `vilcap_format_version`
+//!   holds the sensor counts bit for bit. One text attribute `vilcap` (JSON) holds: `vilcap_format_version`
 //!   (int), `vilcap_kind`, `camera`, `pixel_format` (text), `exposure_secs`,
-//!   `gain_db`, `pedestal_counts` (double), `bit_depth` (int), `sequence_number`
-//!   (text, because it is a u64).
+//!   `gain_db`, `pedestal_counts` (double), `bit_depth` (int), `exposure_start_nanos`
+//!   (text, because it is a u64; the run's clock). The camera's own frame counter is
+//!   not in the file: it restarts with every session, and a resumed run's files must
+//!   equal an uninterrupted run's bit for bit (the journal keeps it, as a timestamp).
 //! - Pose result (`vilcap_kind` = "pose-result"): f32 channels `H` (counts per
 //!   second), `valid` (1 or 0) and `variance`.
 //!
@@ -98,16 +100,16 @@ fn write_layer(
     write_atomic(storage, path, &cursor.into_inner())
 }
 
-fn base_attributes(path: &Path, kind: &str) -> RecordsResult<LayerAttributes> {
+/// Layer attributes with vilcap's metadata in one text attribute `vilcap` (JSON, keys
+/// sorted). One attribute, because the exr crate keeps custom attributes in a hash map
+/// whose order changes from process to process: several would make two runs of the
+/// same plan write different bytes.
+fn layer_attributes(path: &Path, kind: &str, mut meta: BTreeMap<String, String>) -> RecordsResult<LayerAttributes> {
     let mut attributes = LayerAttributes::named(text(path, kind)?);
-    attributes.other.insert(
-        text(path, "vilcap_format_version")?,
-        AttributeValue::I32(EXR_FORMAT_VERSION),
-    );
-    attributes.other.insert(
-        text(path, "vilcap_kind")?,
-        AttributeValue::Text(text(path, kind)?),
-    );
+    meta.insert("vilcap_format_version".into(), EXR_FORMAT_VERSION.to_string());
+    meta.insert("vilcap_kind".into(), kind.to_string());
+    let json = serde_json::to_string(&meta).map_err(|e| exr_error(path, e.to_string()))?;
+    attributes.other.insert(text(path, "vilcap")?, AttributeValue::Text(text(path, &json)?));
     Ok(attributes)
 }
 
@@ -145,33 +147,19 @@ pub fn write_frame_exr(storage: &dyn Storage, path: &Path, frame: &Frame) -> Rec
         })
         .collect();
 
-    let mut attributes = base_attributes(path, "frame")?;
-    let other = &mut attributes.other;
-    other.insert(
-        text(path, "camera")?,
-        AttributeValue::Text(text(path, &meta.camera)?),
-    );
-    other.insert(
-        text(path, "pixel_format")?,
-        AttributeValue::Text(text(path, meta.pixel_format.name())?),
-    );
-    other.insert(
-        text(path, "exposure_secs")?,
-        AttributeValue::F64(meta.exposure_secs),
-    );
-    other.insert(text(path, "gain_db")?, AttributeValue::F64(meta.gain_db));
-    other.insert(
-        text(path, "pedestal_counts")?,
-        AttributeValue::F64(meta.pedestal_counts),
-    );
-    other.insert(
-        text(path, "bit_depth")?,
-        AttributeValue::I32(i32::try_from(meta.bit_depth).unwrap_or(i32::MAX)),
-    );
-    other.insert(
-        text(path, "sequence_number")?,
-        AttributeValue::Text(text(path, &meta.sequence_number.to_string())?),
-    );
+    let fields: BTreeMap<String, String> = [
+        ("camera", meta.camera.clone()),
+        ("pixel_format", meta.pixel_format.name().to_string()),
+        ("exposure_secs", meta.exposure_secs.to_string()),
+        ("gain_db", meta.gain_db.to_string()),
+        ("pedestal_counts", meta.pedestal_counts.to_string()),
+        ("bit_depth", meta.bit_depth.to_string()),
+        ("exposure_start_nanos", meta.exposure_start.nanos.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    let attributes = layer_attributes(path, "frame", fields)?;
 
     write_layer(storage, path, meta.width, meta.height, attributes, channels)?;
     Ok(samples_sha256(&frame.samples))
@@ -199,7 +187,7 @@ pub fn write_pose_result_exr(
             ));
         }
     }
-    let attributes = base_attributes(path, "pose-result")?;
+    let attributes = layer_attributes(path, "pose-result", BTreeMap::new())?;
     let channels = vec![
         ("H", value.to_vec()),
         ("valid", valid.to_vec()),
@@ -257,12 +245,17 @@ pub fn read_exr_channels(path: &Path) -> RecordsResult<ExrImage> {
         .iter()
         .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
         .collect();
-    let attributes = layer
-        .attributes
-        .other
-        .iter()
-        .map(|(k, v)| (k.to_string(), render_attribute(v)))
-        .collect();
+    let mut attributes = BTreeMap::new();
+    for (k, v) in &layer.attributes.other {
+        let value = render_attribute(v);
+        if k.to_string() == "vilcap" {
+            let meta: BTreeMap<String, String> = serde_json::from_str(&value)
+                .map_err(|e| exr_error(path, format!("attribute `vilcap` is not vilcap metadata: {e}")))?;
+            attributes.extend(meta);
+        } else {
+            attributes.insert(k.to_string(), value);
+        }
+    }
     Ok(ExrImage {
         width: u32::try_from(size.0).map_err(|_| exr_error(path, "width too large"))?,
         height: u32::try_from(size.1).map_err(|_| exr_error(path, "height too large"))?,
@@ -341,8 +334,8 @@ mod tests {
             Some("3.5")
         );
         assert_eq!(
-            image.attributes.get("sequence_number").map(String::as_str),
-            Some("18446744073709551614")
+            image.attributes.get("exposure_start_nanos").map(String::as_str),
+            Some(frame.meta.exposure_start.nanos.to_string().as_str())
         );
     }
 

@@ -105,14 +105,15 @@ impl RunDir {
         Err(RecordsError::Exists { path: last_path })
     }
 
-    /// Open an existing run folder; it must hold a journal.
+    /// Open an existing run folder; it must hold a journal, or at least the plan a
+    /// run writes before its journal (a run cut short before its first document).
     pub fn open(path: &Path) -> RecordsResult<RunDir> {
         let not_a_run = |reason: String| RecordsError::NotARun {
             path: path.to_path_buf(),
             reason,
         };
-        if !path.join(JOURNAL_FILE).is_file() {
-            return Err(not_a_run(format!("it has no {JOURNAL_FILE}")));
+        if !path.join(JOURNAL_FILE).is_file() && !path.join("plan.json").is_file() {
+            return Err(not_a_run(format!("it has neither {JOURNAL_FILE} nor plan.json")));
         }
         let folder = path
             .file_name()

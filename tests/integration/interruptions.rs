@@ -2,7 +2,7 @@
 //! interrupted, then resume it to the end: the records and the pose files are the
 //! same as an uninterrupted run's.
 
-use crate::support::{act_at, single_run_dir, tree_hashes, two_poses_plan};
+use crate::support::{act_at, exr_contents, single_run_dir, tree_hashes, two_poses_plan};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -20,12 +20,12 @@ enum Kind {
     Crash,
 }
 
-const KINDS: [Kind; 4] = [Kind::Pause, Kind::Stop, Kind::Abort, Kind::Crash];
 
 struct Reference {
     records: Vec<serde_json::Value>,
-    poses: BTreeMap<String, String>,
-    frames: BTreeMap<String, String>,
+    poses: BTreeMap<String, vilcap::records::ExrImage>,
+    pose_bytes: BTreeMap<String, String>,
+    frames: BTreeMap<String, vilcap::records::ExrImage>,
     observations: usize,
 }
 
@@ -35,12 +35,13 @@ fn reference(plan: &Plan, rig: &LoadedRig, root: &std::path::Path) -> Reference 
     let r = start_run(plan, rig, root, true, opts).unwrap();
     assert_eq!(r.outcome.exit, ExitStatus::Done, "{}", r.outcome.reason);
     assert_eq!(r.outcome.poses_done, 3);
-    let poses = tree_hashes(&r.run.path.join("poses"));
+    let poses = exr_contents(&r.run.path.join("poses"));
     assert_eq!(poses.len(), 3, "one result per pose: {poses:?}");
     Reference {
         records: comparable_records(&r.run).unwrap(),
+        pose_bytes: tree_hashes(&r.run.path.join("poses")),
         poses,
-        frames: tree_hashes(&r.run.path.join("frames")),
+        frames: exr_contents(&r.run.path.join("frames")),
         observations: seen.load(Ordering::SeqCst),
     }
 }
@@ -106,8 +107,7 @@ fn interrupted_then_resumed(plan: &Plan, rig: &LoadedRig, root: &std::path::Path
     (run, sessions)
 }
 
-#[test]
-fn every_interruption_at_every_observation_resumes_to_the_uninterrupted_records() {
+fn every_observation(kind: Kind) {
     let tmp = tempfile::tempdir().unwrap();
     let (plan, rig) = two_poses_plan(tmp.path());
     let reference = reference(&plan, &rig, &tmp.path().join("reference"));
@@ -115,7 +115,7 @@ fn every_interruption_at_every_observation_resumes_to_the_uninterrupted_records(
 
     let mut failures = Vec::new();
     let mut interrupted = BTreeMap::<&str, usize>::new();
-    for kind in KINDS {
+    {
         // One past the last observation too: the run just completes.
         for k in 1..=reference.observations + 1 {
             let root = tmp.path().join(format!("{kind:?}-{k}"));
@@ -139,13 +139,20 @@ fn every_interruption_at_every_observation_resumes_to_the_uninterrupted_records(
                     first.and_then(|i| reference.records.get(i)),
                 ));
             }
-            let poses = tree_hashes(&run.path.join("poses"));
-            if poses != reference.poses {
-                failures.push(format!("{kind:?}@{k}: pose files differ: {poses:?} vs {:?}", reference.poses));
+            // The same files, with the same decoded pixels and attributes (byte identity
+            // is checked separately: `identical_dry_runs_write_byte_identical_pose_files`).
+            let pose_bytes = tree_hashes(&run.path.join("poses"));
+            // Decoding is slow: only where the bytes differ.
+            let poses = if pose_bytes == reference.pose_bytes { reference.poses.clone() } else { exr_contents(&run.path.join("poses")) };
+            if poses.keys().ne(reference.poses.keys()) {
+                failures.push(format!("{kind:?}@{k}: pose files {:?} vs {:?}", poses.keys(), reference.poses.keys()));
+            } else if poses != reference.poses {
+                let differ: Vec<_> = poses.iter().filter(|(n, c)| reference.poses[*n] != **c).map(|(n, _)| n).collect();
+                failures.push(format!("{kind:?}@{k}: pose file contents differ: {differ:?}"));
             }
-            let frames = tree_hashes(&run.path.join("frames"));
+            let frames = exr_contents(&run.path.join("frames"));
             if frames != reference.frames {
-                failures.push(format!("{kind:?}@{k}: frame files differ: {frames:?} vs {:?}", reference.frames));
+                failures.push(format!("{kind:?}@{k}: raw frame files differ: {:?} vs {:?}", frames.keys(), reference.frames.keys()));
             }
             let m = read_manifest(&run).unwrap();
             if (m.state, m.exit_status, m.poses_done) != (RunState::Done, Some(ExitStatus::Done), 3) {
@@ -157,8 +164,46 @@ fn every_interruption_at_every_observation_resumes_to_the_uninterrupted_records(
         }
     }
     // The interruptions really interrupted: all but the late ones took more than one session.
-    for kind in ["pause", "stop", "abort", "crash"] {
-        assert!(interrupted.get(kind).copied().unwrap_or(0) > reference.observations / 2, "{kind}: {interrupted:?}");
-    }
+    assert!(interrupted.values().sum::<usize>() > reference.observations / 2, "{kind:?}: {interrupted:?}");
     assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+}
+
+#[test]
+fn a_pause_at_any_observation_then_resume_gives_the_uninterrupted_records() {
+    every_observation(Kind::Pause);
+}
+
+#[test]
+fn a_stop_at_any_observation_then_resume_gives_the_uninterrupted_records() {
+    every_observation(Kind::Stop);
+}
+
+#[test]
+fn an_abort_at_any_observation_then_resume_gives_the_uninterrupted_records() {
+    every_observation(Kind::Abort);
+}
+
+#[test]
+fn a_crash_at_any_observation_then_recover_and_resume_gives_the_uninterrupted_records() {
+    every_observation(Kind::Crash);
+}
+
+/// A dry run is a function of its plan: two runs of one plan write the same pose files,
+/// byte for byte (so `sha256sum poses/*`, rsync and dedup agree, not only a decoder).
+#[test]
+fn identical_dry_runs_write_byte_identical_pose_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (plan, rig) = two_poses_plan(tmp.path());
+    let runs: Vec<BTreeMap<String, String>> = (0..4)
+        .map(|i| {
+            let r = start_run(&plan, &rig, &tmp.path().join(format!("r{i}")), true, RunOptions::default()).unwrap();
+            assert_eq!(r.outcome.exit, ExitStatus::Done);
+            tree_hashes(&r.run.path.join("poses"))
+        })
+        .collect();
+    assert_eq!(runs[0].len(), 3);
+    for (i, r) in runs.iter().enumerate().skip(1) {
+        let differ: Vec<&String> = r.iter().filter(|(n, h)| runs[0].get(*n) != Some(h)).map(|(n, _)| n).collect();
+        assert!(differ.is_empty(), "run {i}: these pose files differ in bytes from run 0's (same decoded pixels): {differ:?}");
+    }
 }

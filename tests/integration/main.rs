@@ -7,3 +7,5 @@ mod engine_states;
 mod exit_states;
 mod interruptions;
 mod suspend;
+#[cfg(feature = "test-hooks")]
+mod crash_binary;

@@ -121,3 +121,64 @@ pub fn act_at(
         }
     })
 }
+
+/// Every EXR file under `dir`, decoded: relative path → channels and attributes.
+/// Non-EXR files appear with an empty image so that a stray file is still noticed.
+pub fn exr_contents(dir: &Path) -> std::collections::BTreeMap<String, vilcap::records::ExrImage> {
+    tree_hashes(dir)
+        .into_keys()
+        .map(|rel| {
+            let image = if rel.ends_with(".exr") {
+                vilcap::records::read_exr_channels(&dir.join(&rel)).unwrap()
+            } else {
+                vilcap::records::ExrImage { width: 0, height: 0, channels: Vec::new(), attributes: Default::default() }
+            };
+            (rel, image)
+        })
+        .collect()
+}
+
+/// A session on simulated devices built here, so that the test holds their handles
+/// before the run starts (`start_run` builds its devices itself and hands the handles
+/// back only after the run). Mirrors what `runner::start_run` does for a dry run.
+pub fn start_session_on_sim(
+    plan: &Plan,
+    rig: &LoadedRig,
+    runs_root: &Path,
+    before: impl FnOnce(&vilcap_sim::SimHandles),
+    observer: Option<vilcap::engine::Observer>,
+    suspend: vilcap::engine::SuspendPolicy,
+) -> (vilcap::records::RunDir, vilcap_sim::SimHandles, Result<vilcap::engine::SessionOutcome, vilcap::engine::EngineError>) {
+    use std::sync::Arc;
+    use vilcap::engine::{ControlInbox, DeviceSet, PauseBehavior, Session, SessionSetup};
+    let run = vilcap::records::RunDir::create(runs_root, &plan.sequence_name).unwrap();
+    std::fs::write(run.abs(vilcap::runner::RIG_COPY), rig.text.as_bytes()).unwrap();
+    let vc = vilcap_api::VirtualClock::new();
+    let clock: Arc<dyn vilcap_api::Clock> = Arc::new(vc.clone());
+    let park = vilcap_api::PanTiltPosition {
+        pan_rad: rig.rig.pan_tilt.park_pan_deg.unwrap_or(0.0).to_radians(),
+        tilt_rad: rig.rig.pan_tilt.park_tilt_deg.unwrap_or(0.0).to_radians(),
+    };
+    let sim = vilcap_sim::build_sim_rig(&rig.rig, plan.seed, park, clock.clone());
+    let handles = sim.handles.clone();
+    before(&handles);
+    let setup = SessionSetup {
+        run: run.clone(),
+        plan: plan.clone(),
+        rig: rig.rig.clone(),
+        devices: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
+        clock,
+        virtual_clock: Some(vc),
+        storage: Arc::new(vilcap::records::RealStorage),
+        inbox: ControlInbox::new(),
+        pause: PauseBehavior::Exit,
+        suspend,
+        observer,
+        progress: None,
+        software: vilcap::runner::software(),
+        dry_run: true,
+    };
+    let name = run.name.clone();
+    let outcome = Session::start_new(setup, &name);
+    (run, handles, outcome)
+}
