@@ -47,6 +47,8 @@ pub struct RunOptions {
     pub progress: Option<indicatif::ProgressBar>,
     pub inbox: ControlInbox,
     pub storage: Arc<dyn Storage>,
+    /// Worker threads for image work (results are the same for any count).
+    pub threads: usize,
 }
 
 impl Default for RunOptions {
@@ -58,6 +60,7 @@ impl Default for RunOptions {
             progress: None,
             inbox: ControlInbox::new(),
             storage: Arc::new(RealStorage),
+            threads: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         }
     }
 }
@@ -190,6 +193,7 @@ fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, opts:
         progress: opts.progress,
         software: software(),
         dry_run,
+        threads: opts.threads,
     };
     (setup, d.sim, d.clock)
 }

@@ -20,6 +20,9 @@ pub struct Global {
     /// Where rig files and calibrations live (`<root>/<rig>/rig.toml`).
     #[arg(long, global = true, env = "VILCAP_CALIBRATION_ROOT", default_value = "calibration")]
     pub calibration_root: PathBuf,
+    /// Worker threads for image work (the results do not depend on it); all cores by default.
+    #[arg(long, global = true, env = "VILCAP_THREADS")]
+    pub threads: Option<usize>,
     /// More log output (debug).
     #[arg(short, long, global = true)]
     pub verbose: bool,

@@ -55,7 +55,9 @@ fn options(global: &Global, poses: usize) -> RunOptions {
     };
     // With nobody at a terminal to type `resume`, a paused run exits with its status.
     let pause = if std::io::stdin().is_terminal() { PauseBehavior::WaitForResume } else { PauseBehavior::Exit };
-    RunOptions { pause, progress, inbox, ..RunOptions::default() }
+    let defaults = RunOptions::default();
+    let threads = global.threads.unwrap_or(defaults.threads).max(1);
+    RunOptions { pause, progress, inbox, threads, ..defaults }
 }
 
 fn report(result: &RunResult, planned_secs: f64, wall: Instant) -> ExitCode {

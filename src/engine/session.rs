@@ -93,6 +93,8 @@ pub struct SessionSetup {
     pub progress: Option<indicatif::ProgressBar>,
     pub software: Software,
     pub dry_run: bool,
+    /// Worker threads for per-frame image work; results do not depend on it.
+    pub threads: usize,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -142,6 +144,7 @@ pub struct Session {
     p: Progress,
     reason: String,
     noise: NoiseModel,
+    threads: usize,
 }
 
 type Flow<T> = Result<T, EngineError>;
@@ -219,6 +222,7 @@ impl Session {
                 electrons_per_count: physics.electrons_per_count,
                 read_noise_electrons: physics.read_noise_electrons,
             },
+            threads: setup.threads,
         };
         (s, setup.devices, setup.software, setup.dry_run)
     }
@@ -575,7 +579,7 @@ impl Session {
                 let weight = self.plan.patterns[*pattern].weight;
                 let acc = accumulators
                     .entry(camera.clone())
-                    .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height));
+                    .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height, self.threads));
                 acc.add(&frame, weight, self.noise).map_err(StepError::Data)?;
                 let saturation = frame.saturation_counts();
                 let saturated_pixels = frame.samples.iter().filter(|z| **z >= saturation).count() as u64;

@@ -24,3 +24,17 @@ fn the_demo_dry_run_completes_every_pose_and_its_schedule_matches_the_plan() {
     let sim = result.sim.unwrap();
     assert!(sim.projector.state().blank);
 }
+
+#[test]
+fn one_and_two_worker_threads_give_the_same_records_bit_for_bit() {
+    let (plan, rig) = demo_plan();
+    let run_with = |threads: usize| {
+        let tmp = tempfile::tempdir().unwrap();
+        let r = start_run(&plan, &rig, tmp.path(), true, RunOptions { threads, ..RunOptions::default() }).unwrap();
+        assert_eq!(r.outcome.exit, ExitStatus::Done);
+        (vilcap::records::comparable_records(&r.run).unwrap(), tmp)
+    };
+    let (one, _a) = run_with(1);
+    let (two, _b) = run_with(2);
+    assert_eq!(one, two);
+}

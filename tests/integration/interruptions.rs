@@ -2,7 +2,7 @@
 //! interrupted, then resume it to the end: the records and the pose files are the
 //! same as an uninterrupted run's.
 
-use crate::support::{act_at, exr_contents, single_run_dir, tree_hashes, two_poses_plan};
+use crate::support::{act_at, exr_contents, retry_busy, single_run_dir, tree_hashes, two_poses_plan};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -63,7 +63,7 @@ fn interrupted_then_resumed(plan: &Plan, rig: &LoadedRig, root: &std::path::Path
         (Kind::Crash, Err(RunError::Engine(EngineError::SimulatedCrash))) => {
             assert!(fired, "{kind:?}@{k}: crashed without the observer asking");
             let run = single_run_dir(root);
-            recover_run(&run, &RealStorage).unwrap_or_else(|e| panic!("{kind:?}@{k}: recover: {e}"));
+            retry_busy(|| recover_run(&run, &RealStorage)).unwrap_or_else(|e| panic!("{kind:?}@{k}: recover: {e}"));
             run
         }
         (_, Ok(r)) => {
@@ -100,7 +100,7 @@ fn interrupted_then_resumed(plan: &Plan, rig: &LoadedRig, root: &std::path::Path
             break;
         }
         assert!(sessions < 4, "{kind:?}@{k}: not done after {sessions} sessions");
-        let r = resume_run(&run, RunOptions::default()).unwrap_or_else(|e| panic!("{kind:?}@{k}: resume {sessions}: {e}"));
+        let r = retry_busy(|| resume_run(&run, RunOptions::default())).unwrap_or_else(|e| panic!("{kind:?}@{k}: resume {sessions}: {e}"));
         sessions += 1;
         assert_eq!(r.outcome.exit, ExitStatus::Done, "{kind:?}@{k}: resumed session exited {:?} ({})", r.outcome.exit, r.outcome.reason);
     }

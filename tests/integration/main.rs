@@ -7,5 +7,3 @@ mod engine_states;
 mod exit_states;
 mod interruptions;
 mod suspend;
-#[cfg(feature = "test-hooks")]
-mod crash_binary;

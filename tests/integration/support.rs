@@ -152,6 +152,9 @@ pub fn start_session_on_sim(
     use std::sync::Arc;
     use vilcap::engine::{ControlInbox, DeviceSet, PauseBehavior, Session, SessionSetup};
     let run = vilcap::records::RunDir::create(runs_root, &plan.sequence_name).unwrap();
+    // As `start_run_in` does: the plan first, then the rig copy.
+    let plan_file = vilcap::engine::replay::PlanFile { dry_run: true, plan: plan.clone() };
+    std::fs::write(run.abs(vilcap::engine::replay::PLAN_FILE), serde_json::to_vec_pretty(&plan_file).unwrap()).unwrap();
     std::fs::write(run.abs(vilcap::runner::RIG_COPY), rig.text.as_bytes()).unwrap();
     let vc = vilcap_api::VirtualClock::new();
     let clock: Arc<dyn vilcap_api::Clock> = Arc::new(vc.clone());
@@ -177,8 +180,27 @@ pub fn start_session_on_sim(
         progress: None,
         software: vilcap::runner::software(),
         dry_run: true,
+        threads: 2,
     };
     let name = run.name.clone();
     let outcome = Session::start_new(setup, &name);
     (run, handles, outcome)
+}
+
+/// Call `f` again while it fails only because the run's lock is held, for at most 2 s.
+///
+/// Why: the run lock is a `flock` on `RunDir::lock_path()`. When another test in this
+/// binary spawns a process (`crash_binary`, with `--features test-hooks`), the forked
+/// child shares every open file description of this process until it execs, including
+/// a lock file that a session has just closed; re-taking the lock in that window (as
+/// `recover_run` and `resume_run` do right after a session) sees `Busy`. A lock really
+/// leaked by the library would outlast the 2 s and still fail the test.
+pub fn retry_busy<T>(mut f: impl FnMut() -> Result<T, vilcap::runner::RunError>) -> Result<T, vilcap::runner::RunError> {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(2);
+    loop {
+        match f() {
+            Err(vilcap::runner::RunError::Busy { .. }) if std::time::Instant::now() < deadline => std::thread::yield_now(),
+            other => return other,
+        }
+    }
 }

@@ -4,7 +4,7 @@
 //! the simulated devices itself (`support::start_session_on_sim`) to hold the
 //! camera's handle during the run: `runner::start_run` offers no way to reach them.
 
-use crate::support::{start_session_on_sim, two_poses_plan};
+use crate::support::{retry_busy, start_session_on_sim, two_poses_plan};
 use std::sync::{Arc, Mutex};
 use vilcap::engine::{Observation, ObserverAction, SuspendPolicy};
 use vilcap::records::{comparable_records, read_journal, read_manifest, Document, ExitStatus, InterruptionKind, RunState};
@@ -112,7 +112,7 @@ fn a_camera_link_cut_mid_pose_suspends_and_the_run_completes_as_if_uninterrupted
 #[test]
 fn a_link_that_never_comes_back_gives_up_and_the_failed_cleanup_is_broken() {
     let policy = SuspendPolicy { poll_secs: 0.5, clear_for_secs: 2.0, give_up_after_secs: 3.0 };
-    let (run, sim, outcome, checks, _tmp) = cutting_run(None, policy);
+    let (run, sim, outcome, checks, tmp) = cutting_run(None, policy);
     // Give up → abort; the cleanup cannot stop a camera it cannot reach → broken.
     assert_eq!(outcome.exit, ExitStatus::Broken, "{}", outcome.reason);
     assert_eq!(outcome.poses_done, 1);
@@ -128,4 +128,12 @@ fn a_link_that_never_comes_back_gives_up_and_the_failed_cleanup_is_broken() {
     let pt = sim.pan_tilt.state();
     assert!(!pt.moving && pt.lifecycle == LifecycleState::Finalized && pt.torque_enabled, "{pt:?}");
     assert!(pt.position.pan_rad.abs() < 1e-9 && pt.position.tilt_rad.abs() < 1e-9, "not parked: {pt:?}");
+
+    // With the cable back (fresh devices), the broken run resumes to the records of
+    // a run that never lost its camera.
+    let r = retry_busy(|| vilcap::runner::resume_run(&run, RunOptions::default())).unwrap();
+    assert_eq!(r.outcome.exit, ExitStatus::Done, "{}", r.outcome.reason);
+    let (plan, rig) = two_poses_plan(tmp.path());
+    let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, RunOptions::default()).unwrap();
+    assert_eq!(comparable_records(&run).unwrap(), comparable_records(&straight.run).unwrap());
 }

@@ -1,6 +1,10 @@
 //! The real binary, killed by the test-only crash hook (`VILCAP_CRASH_AT=<point>:<k>`,
 //! feature `test-hooks`) at ten seeded (point, k), recovers and resumes to the same
 //! records as an uninterrupted run.
+//!
+//! A test binary of its own: it spawns processes, and a child forked while an
+//! in-process test holds a run's lock would hold that lock too until it execs. Cargo
+//! runs test binaries one after another, so nothing else runs beside this one.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
