@@ -1,13 +1,10 @@
 //! The real binary, killed by the test-only crash hook (`VILCAP_CRASH_AT=<point>:<k>`,
 //! feature `test-hooks`) at ten seeded (point, k), recovers and resumes to the same
 //! records as an uninterrupted run.
-//!
-//! A test binary of its own: it spawns processes, and a child forked while an
-//! in-process test holds a run's lock would hold that lock too until it execs. Cargo
-//! runs test binaries one after another, so nothing else runs beside this one.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+
+use std::path::Path;
+use crate::support::only_run;
 use vilcap::records::{comparable_records, is_temp_file, RunDir};
 
 const FIXED_TWO_POSES: &str = r#"
@@ -49,26 +46,11 @@ const POINTS: [(&str, u64); 6] = [
 ];
 
 fn vilcap(runs_root: &Path, args: &[&str], crash_at: Option<&str>) -> std::process::ExitStatus {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vilcap"));
-    cmd.arg("--quiet")
-        .arg("--runs-root")
-        .arg(runs_root)
-        .arg("--calibration-root")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/calibration"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
+    let mut cmd = crate::support::vilcap_cmd(runs_root, args);
     if let Some(at) = crash_at {
         cmd.env("VILCAP_CRASH_AT", at);
     }
     cmd.status().expect("run vilcap")
-}
-
-fn only_run(runs_root: &Path) -> PathBuf {
-    let runs: Vec<PathBuf> = std::fs::read_dir(runs_root).unwrap().flatten().map(|e| e.path()).collect();
-    assert_eq!(runs.len(), 1, "{runs:?}");
-    runs[0].clone()
 }
 
 fn files_under(dir: &Path) -> Vec<String> {

@@ -1,0 +1,7 @@
+//! The real `vilcap` binary, run as a user runs it.
+
+mod support;
+
+mod control;
+mod crash;
+mod errors;
