@@ -4,10 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# System packages the current crates need (see docs/dependencies.md). The native
-# device libraries (libudev, libapriltag, libaravis, libopencv, mesa) join this list
-# with the drivers that use them.
-packages=(pkg-config)
+# System packages the crates need (../shared/design/build-notes.md): serialport needs
+# libudev; the AprilTag bindings need Debian's libapriltag and clang for bindgen; the
+# headless projector renders on Mesa's software Vulkan (lavapipe).
+packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
@@ -16,6 +16,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# Python peers of the tests (the official ROBOTIS SDK over pyserial), in a venv.
+venv=.venv
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import serial, dynamixel_sdk" 2>/dev/null; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q --disable-pip-version-check pyserial==3.5 dynamixel-sdk==4.1.0
 fi
 
 command -v cargo >/dev/null || { echo "setup: cargo is not on PATH (install Rust with rustup)" >&2; exit 1; }

@@ -7,12 +7,14 @@
 
 pub mod camera;
 pub mod clock;
+pub mod compliance;
 pub mod error;
 pub mod frame;
 pub mod lifecycle;
 pub mod pan_tilt;
 pub mod projector;
 pub mod tracker;
+pub mod transport;
 
 pub use camera::{Camera, CameraRead, CameraSettings, Roi};
 pub use clock::{Clock, ClockTime, VirtualClock, WallClock};
@@ -22,3 +24,4 @@ pub use lifecycle::{Active, DeviceInfo, Inactive, Lifecycle, LifecycleState, Tra
 pub use pan_tilt::{move_duration_secs, trapezoid_duration_secs, trapezoid_position_rad, AxisLimits, MotionStatus, MoveCommand, PanTilt, PanTiltLimits, PanTiltPosition, PanTiltRead};
 pub use projector::{FrameContent, Presentation, PresentationSource, Projector, ProjectorFrame, ProjectorRead};
 pub use tracker::{BoardPose, FiducialTracker};
+pub use transport::{Logged, Transport, WireLog};

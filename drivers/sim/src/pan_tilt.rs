@@ -376,3 +376,23 @@ impl std::fmt::Debug for SimPanTilt {
         f.debug_struct("SimPanTilt").field("name", &self.name).field("state", &self.handle.state()).finish()
     }
 }
+
+#[cfg(test)]
+mod compliance {
+    use super::*;
+    use vilcap_api::compliance::PanTiltSuite;
+    use vilcap_api::{AxisLimits, VirtualClock};
+
+    #[test]
+    fn the_plain_simulator_passes_the_pan_tilt_compliance_suite() {
+        let clock: Arc<dyn Clock> = Arc::new(VirtualClock::new());
+        let limits = PanTiltLimits {
+            pan: AxisLimits { min_rad: -2.5, max_rad: 2.5 },
+            tilt: AxisLimits { min_rad: -0.8, max_rad: 0.5 },
+            max_speed_rad_per_sec: 1.0,
+            max_accel_rad_per_sec2: 2.0,
+        };
+        let pt = SimPanTilt::new("pt", limits, PanTiltPosition { pan_rad: 0.1, tilt_rad: 0.0 }, clock.clone());
+        PanTiltSuite { clock, tolerance_rad: 1e-9, move_bound_secs: 30.0 }.run(Box::new(pt)).unwrap();
+    }
+}

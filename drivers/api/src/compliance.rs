@@ -1,0 +1,125 @@
+//! Compliance suites: one per trait, run against every implementation (the plain
+//! simulators, each protocol driver over its simulator, real hardware when a test's
+//! environment names it), so they all mean the same thing by the same call.
+
+use crate::clock::Clock;
+use crate::lifecycle::Unconfigured;
+use crate::pan_tilt::{MotionStatus, MoveCommand, PanTilt, PanTiltPosition};
+use std::sync::Arc;
+
+pub struct PanTiltSuite {
+    pub clock: Arc<dyn Clock>,
+    /// How close a reached goal must be (a unit's encoder step, plus backlash).
+    pub tolerance_rad: f64,
+    /// Clock seconds a move may take before the suite calls it stuck.
+    pub move_bound_secs: f64,
+}
+
+fn close(a: PanTiltPosition, b: PanTiltPosition, tol: f64) -> bool {
+    (a.pan_rad - b.pan_rad).abs() <= tol && (a.tilt_rad - b.tilt_rad).abs() <= tol
+}
+
+impl PanTiltSuite {
+    fn wait_idle(&self, pt: &dyn PanTilt, what: &str) -> Result<(), String> {
+        let start = self.clock.now();
+        loop {
+            match pt.motion_status().map_err(|e| format!("{what}: status: {e}"))? {
+                MotionStatus::Idle | MotionStatus::Halted => return Ok(()),
+                MotionStatus::Fault { message } => return Err(format!("{what}: fault: {message}")),
+                MotionStatus::Moving { progress } => {
+                    if !(0.0..=1.0).contains(&progress) {
+                        return Err(format!("{what}: progress {progress} outside [0, 1]"));
+                    }
+                }
+            }
+            if self.clock.now().secs_since(start) > self.move_bound_secs {
+                return Err(format!("{what}: still moving after {} s", self.move_bound_secs));
+            }
+            self.clock.sleep_secs(0.02);
+        }
+    }
+
+    /// Run every check on a fresh, unconfigured device; the first failure is returned.
+    pub fn run(&self, device: Box<dyn PanTilt>) -> Result<(), String> {
+        let inactive = Unconfigured::new(device).configure().map_err(|f| format!("configure: {}", f.error))?;
+        let hard = inactive.hard_limits();
+        let soft = inactive.soft_limits();
+        if !(hard.pan.min_rad < hard.pan.max_rad && hard.tilt.min_rad < hard.tilt.max_rad) {
+            return Err(format!("hard limits are empty: {hard:?}"));
+        }
+        if !(hard.pan.encloses(&soft.pan) && hard.tilt.encloses(&soft.tilt)) {
+            return Err(format!("soft limits {soft:?} leave the hard ones {hard:?}"));
+        }
+        let before = inactive.position().map_err(|e| format!("position while inactive: {e}"))?;
+        let mut pt = inactive.activate().map_err(|f| format!("activate: {}", f.error))?;
+        let held = pt.position().map_err(|e| e.to_string())?;
+        if !close(before, held, self.tolerance_rad) {
+            return Err(format!("activation moved the unit from {before:?} to {held:?}"));
+        }
+        if !matches!(pt.motion_status().map_err(|e| e.to_string())?, MotionStatus::Idle) {
+            return Err("not idle right after activation".into());
+        }
+        let speed = soft.max_speed_rad_per_sec.min(1.0);
+        let accel = soft.max_accel_rad_per_sec2.min(4.0);
+        let goal = PanTiltPosition {
+            pan_rad: soft.pan.min_rad + 0.6 * (soft.pan.max_rad - soft.pan.min_rad),
+            tilt_rad: soft.tilt.min_rad + 0.4 * (soft.tilt.max_rad - soft.tilt.min_rad),
+        };
+        let cmd = MoveCommand { pan_rad: goal.pan_rad, tilt_rad: goal.tilt_rad, speed_rad_per_sec: speed, accel_rad_per_sec2: accel };
+        pt.start_move(&cmd).map_err(|e| format!("move: {e}"))?;
+        self.wait_idle(&**pt, "move")?;
+        let reached = pt.position().map_err(|e| e.to_string())?;
+        if !close(reached, goal, self.tolerance_rad) {
+            return Err(format!("move ended at {reached:?}, goal {goal:?}"));
+        }
+        let beyond = MoveCommand { pan_rad: soft.pan.max_rad + 0.1, ..cmd };
+        match pt.start_move(&beyond) {
+            Err(e) if e.cause() == "limit" || e.cause() == "device-reported" => {}
+            Err(e) => return Err(format!("a move beyond the soft limit failed as {} ({e}), not as a limit", e.cause())),
+            Ok(()) => return Err("a move beyond the soft limit was accepted".into()),
+        }
+        self.wait_idle(&**pt, "after a refused move")?;
+        if !close(pt.position().map_err(|e| e.to_string())?, goal, self.tolerance_rad) {
+            return Err("a refused move moved the unit".into());
+        }
+        // Halt part-way through a long move.
+        let far = MoveCommand { pan_rad: soft.pan.min_rad + 0.05 * (soft.pan.max_rad - soft.pan.min_rad), ..cmd };
+        pt.start_move(&far).map_err(|e| format!("long move: {e}"))?;
+        self.clock.sleep_secs(0.3);
+        pt.halt().map_err(|e| format!("halt: {e}"))?;
+        self.wait_idle(&**pt, "halt")?;
+        let halted_at = pt.position().map_err(|e| e.to_string())?;
+        self.clock.sleep_secs(0.3);
+        if !close(pt.position().map_err(|e| e.to_string())?, halted_at, self.tolerance_rad) {
+            return Err("the unit kept moving after a halt".into());
+        }
+        if close(halted_at, PanTiltPosition { pan_rad: far.pan_rad, tilt_rad: far.tilt_rad }, self.tolerance_rad) {
+            return Err("the halt came too late to test (the move had finished)".into());
+        }
+        pt.home(speed, accel).map_err(|e| format!("home: {e}"))?;
+        self.wait_idle(&**pt, "home")?;
+        let home = pt.position().map_err(|e| e.to_string())?;
+        if !close(home, PanTiltPosition { pan_rad: 0.0, tilt_rad: 0.0 }, self.tolerance_rad) {
+            return Err(format!("home ended at {home:?}"));
+        }
+        let mut narrow = soft;
+        narrow.pan.max_rad = soft.pan.max_rad * 0.5;
+        pt.set_soft_limits(narrow).map_err(|e| format!("narrowing soft limits: {e}"))?;
+        if pt.start_move(&MoveCommand { pan_rad: narrow.pan.max_rad + 0.01, tilt_rad: 0.0, ..cmd }).is_ok() {
+            return Err("a move beyond narrowed soft limits was accepted".into());
+        }
+        let mut wide = hard;
+        wide.pan.max_rad = hard.pan.max_rad + 1.0;
+        if pt.set_soft_limits(wide).is_ok() {
+            return Err("soft limits outside the hard ones were accepted".into());
+        }
+        pt.set_torque(false).map_err(|e| format!("torque off: {e}"))?;
+        if pt.torque_enabled().map_err(|e| e.to_string())? {
+            return Err("torque still on after set_torque(false)".into());
+        }
+        pt.set_torque(true).map_err(|e| format!("torque on: {e}"))?;
+        let inactive = pt.deactivate().map_err(|f| format!("deactivate: {}", f.error))?;
+        inactive.finalize().map_err(|f| format!("finalize: {}", f.error))?;
+        Ok(())
+    }
+}

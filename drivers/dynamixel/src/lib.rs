@@ -1,0 +1,1 @@
+//! ROBOTIS Dynamixel Protocol 2.0 pan/tilt: codec, driver and pseudo-terminal simulator

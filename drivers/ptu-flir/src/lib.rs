@@ -1,0 +1,1 @@
+//! FLIR / Directed Perception PTU ASCII protocol: driver and pseudo-terminal simulator
