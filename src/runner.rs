@@ -2,7 +2,7 @@
 //! (every one simulated in a dry run), the clock, and the recovery a resume needs.
 //! The CLI, the tests and the benchmarks all start runs through here.
 
-use crate::engine::replay::{read_plan_file, replay, PlanFile, ReplayError, PLAN_FILE};
+use crate::engine::replay::{read_plan_file, replay, PlanFile, ReplayError, PLAN_FILE, PLAN_FILE_FORMAT_VERSION};
 use crate::engine::session::initial_pan_tilt;
 use crate::engine::{
     ControlInbox, DeviceSet, EngineError, Observer, PauseBehavior, Session, SessionOutcome, SessionSetup, Software,
@@ -49,6 +49,9 @@ pub struct RunOptions {
     pub storage: Arc<dyn Storage>,
     /// Worker threads for image work (results are the same for any count).
     pub threads: usize,
+    /// Called with the simulated devices' handles before the session starts (tests
+    /// inject faults through it; a real rig has none).
+    pub on_sim_devices: Option<Box<dyn FnOnce(&SimHandles) + Send>>,
 }
 
 impl Default for RunOptions {
@@ -61,6 +64,7 @@ impl Default for RunOptions {
             inbox: ControlInbox::new(),
             storage: Arc::new(RealStorage),
             threads: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+            on_sim_devices: None,
         }
     }
 }
@@ -164,7 +168,7 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
     let _lock = lock_run(&run)?;
     // The plan first: from the moment it is on disk the folder is a run that
     // `recover` and `resume` can finish, whatever happens next.
-    let plan_file = PlanFile { dry_run, plan: plan.clone() };
+    let plan_file = PlanFile { format_version: PLAN_FILE_FORMAT_VERSION, dry_run, plan: plan.clone() };
     let plan_json = serde_json::to_vec_pretty(&plan_file).map_err(|e| RunError::Rig(format!("serialising the plan: {e}")))?;
     write_atomic(&*opts.storage, &run.abs(PLAN_FILE), &plan_json)?;
     write_atomic(&*opts.storage, &run.abs(RIG_COPY), rig.text.as_bytes())?;
@@ -177,7 +181,10 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
     Ok(RunResult { run, outcome, sim, clock_secs: clock.now().secs_since(started) })
 }
 
-fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, opts: RunOptions) -> (SessionSetup, Option<SimHandles>, Arc<dyn Clock>) {
+fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, mut opts: RunOptions) -> (SessionSetup, Option<SimHandles>, Arc<dyn Clock>) {
+    if let (Some(hook), Some(handles)) = (opts.on_sim_devices.take(), d.sim.as_ref()) {
+        hook(handles);
+    }
     let setup = SessionSetup {
         run,
         plan,

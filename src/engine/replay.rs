@@ -8,6 +8,7 @@ use vilcap_api::PanTiltPosition;
 
 /// The plan as compiled, written before the journal's first document.
 pub const PLAN_FILE: &str = "plan.json";
+pub const PLAN_FILE_FORMAT_VERSION: u32 = 1;
 
 #[derive(Debug, Clone, Default)]
 pub struct Progress {
@@ -51,6 +52,7 @@ pub enum ReplayError {
 /// What `plan.json` holds: the plan as compiled, and whether it runs on simulators.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PlanFile {
+    pub format_version: u32,
     pub dry_run: bool,
     pub plan: Plan,
 }
@@ -58,7 +60,15 @@ pub struct PlanFile {
 pub fn read_plan_file(run: &RunDir) -> Result<PlanFile, ReplayError> {
     let path = run.abs(PLAN_FILE);
     let text = std::fs::read_to_string(&path).map_err(|_| ReplayError::NoStart { path: run.path.display().to_string() })?;
-    serde_json::from_str(&text).map_err(|e| ReplayError::BadPlan { path: path.display().to_string(), reason: e.to_string() })
+    let file: PlanFile =
+        serde_json::from_str(&text).map_err(|e| ReplayError::BadPlan { path: path.display().to_string(), reason: e.to_string() })?;
+    if file.format_version != PLAN_FILE_FORMAT_VERSION {
+        return Err(ReplayError::BadPlan {
+            path: path.display().to_string(),
+            reason: format!("format version {} (this build reads {PLAN_FILE_FORMAT_VERSION})", file.format_version),
+        });
+    }
+    Ok(file)
 }
 
 pub fn replay(run: &RunDir) -> Result<Replayed, ReplayError> {

@@ -41,9 +41,16 @@ pub fn samples_sha256(samples: &[u16]) -> String {
 
 /// sha256 hex of the values as little-endian f32 bytes.
 pub fn f32_sha256(values: &[f32]) -> String {
+    planes_sha256(&[values])
+}
+
+/// sha256 of several f32 planes, one after another, little-endian.
+pub fn planes_sha256(planes: &[&[f32]]) -> String {
     let mut hasher = Sha256::new();
-    for value in values {
-        hasher.update(value.to_le_bytes());
+    for plane in planes {
+        for value in *plane {
+            hasher.update(value.to_le_bytes());
+        }
     }
     hex::encode(hasher.finalize())
 }
@@ -165,7 +172,7 @@ pub fn write_frame_exr(storage: &dyn Storage, path: &Path, frame: &Frame) -> Rec
     Ok(samples_sha256(&frame.samples))
 }
 
-/// Write a pose's result; returns `f32_sha256` of `value`.
+/// Write a pose's result; returns `planes_sha256` of `H`, `valid` and `variance`.
 pub fn write_pose_result_exr(
     storage: &dyn Storage,
     path: &Path,
@@ -194,7 +201,8 @@ pub fn write_pose_result_exr(
         ("variance", variance.to_vec()),
     ];
     write_layer(storage, path, width, height, attributes, channels)?;
-    Ok(f32_sha256(value))
+    // Every channel counts: a change in the mask or the variance is a change of the result.
+    Ok(planes_sha256(&[value, valid, variance]))
 }
 
 /// An EXR file's first layer, as f32 planes, with its custom attributes rendered
@@ -378,7 +386,8 @@ mod tests {
         let variance = vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
         let sha = write_pose_result_exr(&RealStorage, &path, w, h, &value, &valid, &variance)
             .expect("write");
-        assert_eq!(sha, f32_sha256(&value));
+        assert_eq!(sha, planes_sha256(&[&value, &valid, &variance]));
+        assert_ne!(sha, f32_sha256(&value), "the mask and the variance are hashed too");
 
         let image = read_exr_channels(&path).expect("read");
         assert_eq!((image.width, image.height), (w, h));

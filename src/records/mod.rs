@@ -18,7 +18,7 @@ pub use compare::comparable_records;
 pub use documents::*;
 pub use error::{RecordsError, RecordsResult};
 pub use exr_io::{
-    f32_sha256, read_exr_channels, samples_sha256, write_frame_exr, write_pose_result_exr,
+    f32_sha256, planes_sha256, read_exr_channels, samples_sha256, write_frame_exr, write_pose_result_exr,
     ExrImage, EXR_FORMAT_VERSION,
 };
 pub use journal::{read_journal, truncate_uncommitted, Journal, JournalContents, TruncateReport};

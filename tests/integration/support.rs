@@ -138,53 +138,26 @@ pub fn exr_contents(dir: &Path) -> std::collections::BTreeMap<String, vilcap::re
         .collect()
 }
 
-/// A session on simulated devices built here, so that the test holds their handles
-/// before the run starts (`start_run` builds its devices itself and hands the handles
-/// back only after the run). Mirrors what `runner::start_run` does for a dry run.
+/// A dry run whose test holds the simulated devices' handles before it starts
+/// (through `RunOptions::on_sim_devices`).
 pub fn start_session_on_sim(
     plan: &Plan,
     rig: &LoadedRig,
     runs_root: &Path,
-    before: impl FnOnce(&vilcap_sim::SimHandles),
+    before: impl FnOnce(&vilcap_sim::SimHandles) + Send + 'static,
     observer: Option<vilcap::engine::Observer>,
     suspend: vilcap::engine::SuspendPolicy,
 ) -> (vilcap::records::RunDir, vilcap_sim::SimHandles, Result<vilcap::engine::SessionOutcome, vilcap::engine::EngineError>) {
-    use std::sync::Arc;
-    use vilcap::engine::{ControlInbox, DeviceSet, PauseBehavior, Session, SessionSetup};
-    let run = vilcap::records::RunDir::create(runs_root, &plan.sequence_name).unwrap();
-    // As `start_run_in` does: the plan first, then the rig copy.
-    let plan_file = vilcap::engine::replay::PlanFile { dry_run: true, plan: plan.clone() };
-    std::fs::write(run.abs(vilcap::engine::replay::PLAN_FILE), serde_json::to_vec_pretty(&plan_file).unwrap()).unwrap();
-    std::fs::write(run.abs(vilcap::runner::RIG_COPY), rig.text.as_bytes()).unwrap();
-    let vc = vilcap_api::VirtualClock::new();
-    let clock: Arc<dyn vilcap_api::Clock> = Arc::new(vc.clone());
-    let park = vilcap_api::PanTiltPosition {
-        pan_rad: rig.rig.pan_tilt.park_pan_deg.unwrap_or(0.0).to_radians(),
-        tilt_rad: rig.rig.pan_tilt.park_tilt_deg.unwrap_or(0.0).to_radians(),
-    };
-    let sim = vilcap_sim::build_sim_rig(&rig.rig, plan.seed, park, clock.clone());
-    let handles = sim.handles.clone();
-    before(&handles);
-    let setup = SessionSetup {
-        run: run.clone(),
-        plan: plan.clone(),
-        rig: rig.rig.clone(),
-        devices: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
-        clock,
-        virtual_clock: Some(vc),
-        storage: Arc::new(vilcap::records::RealStorage),
-        inbox: ControlInbox::new(),
-        pause: PauseBehavior::Exit,
-        suspend,
+    let opts = vilcap::runner::RunOptions {
         observer,
-        progress: None,
-        software: vilcap::runner::software(),
-        dry_run: true,
+        suspend,
+        pause: vilcap::engine::PauseBehavior::Exit,
         threads: 2,
+        on_sim_devices: Some(Box::new(before)),
+        ..Default::default()
     };
-    let name = run.name.clone();
-    let outcome = Session::start_new(setup, &name);
-    (run, handles, outcome)
+    let r = vilcap::runner::start_run(plan, rig, runs_root, true, opts).unwrap_or_else(|e| panic!("dry run: {e}"));
+    (r.run, r.sim.expect("a dry run has simulated devices"), Ok(r.outcome))
 }
 
 /// Call `f` again while it fails only because the run's lock is held, for at most 2 s.

@@ -49,11 +49,12 @@ fn cutting_run(restore_at: Option<usize>, policy: SuspendPolicy) -> (vilcap::rec
         }
         ObserverAction::Continue
     });
+    let slot3 = slot.clone();
     let (run, sim, outcome) = start_session_on_sim(
         &plan,
         &rig,
         &tmp.path().join("runs"),
-        |h| *slot.lock().unwrap() = Some(h.clone()),
+        move |h| *slot3.lock().unwrap() = Some(h.clone()),
         Some(observer),
         policy,
     );

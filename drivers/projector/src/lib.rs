@@ -1,1 +1,19 @@
-//! Projector outputs over wgpu: headless (offscreen texture, read back) and, later, the fullscreen window
+//! Projector outputs over wgpu: headless (offscreen texture, read back) and, later, the
+//! fullscreen window.
+//!
+//! Drive values reach the output unchanged: quantised once to round(v·255)
+//! ([`quantize`]), rendered by `shaders/present.wgsl` with integer texel loads into a
+//! non-sRGB `Rgba8Unorm` target ([`pipeline::OUTPUT_FORMAT`]), so a read-back is exactly
+//! what was asked for.
+
+pub mod config;
+pub mod error;
+mod gpu;
+pub mod headless;
+pub mod pipeline;
+pub mod quantize;
+mod target;
+
+pub use config::{AdapterChoice, HeadlessConfig};
+pub use error::ProjectorError;
+pub use headless::{HeadlessProjector, Readback};

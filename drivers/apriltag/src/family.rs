@@ -1,0 +1,111 @@
+//! The tag36h11 family: an owning handle to the C object (for the detector) and a
+//! plain-Rust copy of its layout (for rendering tag images without touching C again).
+
+use crate::error::AprilTagError;
+use crate::ffi;
+use std::ptr::NonNull;
+use std::sync::OnceLock;
+
+pub(crate) const FAMILY_NAME: &str = "tag36h11";
+
+/// Owns one `apriltag_family_t` from `tag36h11_create`; destroyed on drop.
+pub(crate) struct Tag36h11 {
+    ptr: NonNull<ffi::apriltag_family_t>,
+}
+
+impl Tag36h11 {
+    pub(crate) fn create() -> Result<Self, AprilTagError> {
+        // SAFETY: no preconditions; returns a new heap object or NULL.
+        let raw = unsafe { ffi::tag36h11_create() };
+        NonNull::new(raw)
+            .map(|ptr| Self { ptr })
+            .ok_or(AprilTagError::Alloc { what: "tag36h11 family" })
+    }
+
+    pub(crate) fn as_ptr(&self) -> *mut ffi::apriltag_family_t {
+        self.ptr.as_ptr()
+    }
+}
+
+impl Drop for Tag36h11 {
+    fn drop(&mut self) {
+        // SAFETY: `ptr` came from tag36h11_create and is destroyed exactly once, here.
+        // Any detector using it is dropped first (Detector declares fields in that order).
+        unsafe { ffi::tag36h11_destroy(self.ptr.as_ptr()) }
+    }
+}
+
+// SAFETY: the family is immutable after creation and has no thread affinity; the handle
+// only moves between threads together with its owner.
+unsafe impl Send for Tag36h11 {}
+
+/// What a tag image is made from, copied out of the C family.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct FamilyLayout {
+    pub codes: Vec<u64>,
+    /// Bit `i` of a code (counted from the most significant of `nbits`) sits at cell
+    /// `(bit_x[i], bit_y[i])`, relative to the first cell of the black border.
+    pub bit_x: Vec<u32>,
+    pub bit_y: Vec<u32>,
+    pub nbits: u32,
+    /// Side of the black-bordered square, in cells (8 for tag36h11).
+    pub width_at_border: u32,
+    /// Side of the whole image including the white quiet ring, in cells (10).
+    pub total_width: u32,
+    /// True for the "standard"/"circle" layouts, whose border is white inside black.
+    pub reversed_border: bool,
+}
+
+impl FamilyLayout {
+    fn read(fam: &Tag36h11) -> Result<Self, AprilTagError> {
+        // SAFETY: `fam` owns a live family; we only read plain fields.
+        let f = unsafe { &*fam.as_ptr() };
+        let bad = |what| AprilTagError::Malformed { what };
+        let width_at_border = u32::try_from(f.width_at_border).map_err(|_| bad("width_at_border"))?;
+        let total_width = u32::try_from(f.total_width).map_err(|_| bad("total_width"))?;
+        if f.nbits == 0 || f.nbits > 64 || f.ncodes == 0 {
+            return Err(bad("nbits/ncodes"));
+        }
+        if width_at_border == 0 || total_width < width_at_border || total_width > 64 {
+            return Err(bad("family widths"));
+        }
+        if f.codes.is_null() || f.bit_x.is_null() || f.bit_y.is_null() {
+            return Err(bad("family arrays"));
+        }
+        let nbits = f.nbits as usize;
+        // SAFETY: the family's arrays are non-null and, by libapriltag's contract, hold
+        // `ncodes` codes and `nbits` coordinates each; they live as long as `fam`, and
+        // we copy them before it is dropped.
+        let (codes, bit_x, bit_y) = unsafe {
+            (
+                std::slice::from_raw_parts(f.codes, f.ncodes as usize).to_vec(),
+                std::slice::from_raw_parts(f.bit_x, nbits).to_vec(),
+                std::slice::from_raw_parts(f.bit_y, nbits).to_vec(),
+            )
+        };
+        // Bits may lie in the border for some families, but never outside the image.
+        let border_start = (total_width - width_at_border) / 2;
+        if bit_x.iter().chain(&bit_y).any(|&b| b + border_start >= total_width) {
+            return Err(bad("bit coordinates"));
+        }
+        Ok(Self {
+            codes,
+            bit_x,
+            bit_y,
+            nbits: f.nbits,
+            width_at_border,
+            total_width,
+            reversed_border: f.reversed_border,
+        })
+    }
+
+    /// The tag36h11 layout, read from the C library once per process.
+    pub(crate) fn tag36h11() -> Result<&'static FamilyLayout, AprilTagError> {
+        static CELL: OnceLock<FamilyLayout> = OnceLock::new();
+        if let Some(layout) = CELL.get() {
+            return Ok(layout);
+        }
+        let layout = Self::read(&Tag36h11::create()?)?;
+        Ok(CELL.get_or_init(|| layout))
+    }
+}

@@ -1,0 +1,97 @@
+//! Opening a wgpu device, and running GPU work under error scopes so that wgpu's
+//! checks come back as values instead of its default handler's panic.
+
+use crate::config::{AdapterChoice, HeadlessConfig};
+use crate::error::ProjectorError;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+pub struct GpuContext {
+    // The instance must outlive the adapter and device it made.
+    _instance: wgpu::Instance,
+    pub adapter_info: wgpu::AdapterInfo,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// Errors that escaped every scope (e.g. from a caller using the shared device on
+    /// another thread). Kept, and reported by the next projector call: never silent.
+    uncaptured: Arc<Mutex<Option<String>>>,
+}
+
+impl GpuContext {
+    pub fn open(config: &HeadlessConfig) -> Result<GpuContext, ProjectorError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = config.backends.with_env();
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pick_adapter(&instance, config)?;
+        let adapter_info = adapter.get_info();
+        let device_desc = wgpu::DeviceDescriptor {
+            label: Some("vilcap-projector"),
+            required_features: wgpu::Features::empty(),
+            // Conservative limits, but with the adapter's texture size so a 4K output fits.
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&device_desc))
+            .map_err(|e| ProjectorError::RequestDevice { adapter: adapter_info.name.clone(), message: e.to_string() })?;
+        let uncaptured = Arc::new(Mutex::new(None));
+        let sink = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| e.to_string());
+        }));
+        Ok(GpuContext { _instance: instance, adapter_info, device, queue, uncaptured })
+    }
+
+    pub fn max_texture_side(&self) -> u32 {
+        self.device.limits().max_texture_dimension_2d
+    }
+
+    /// Run `work` (which records and submits commands) with validation and
+    /// out-of-memory errors captured, and report the first one.
+    pub fn checked<T>(&self, work: impl FnOnce() -> T) -> Result<T, ProjectorError> {
+        if let Some(e) = self.uncaptured.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            return Err(ProjectorError::Gpu(format!("earlier, outside a projector call: {e}")));
+        }
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let out = work();
+        // Scopes pop innermost first.
+        let validation = pollster::block_on(validation.pop());
+        let oom = pollster::block_on(oom.pop());
+        match validation.or(oom) {
+            Some(e) => Err(ProjectorError::Gpu(e.to_string())),
+            None => Ok(out),
+        }
+    }
+
+    /// Block until everything submitted so far has finished, within the safety bound.
+    pub fn wait_idle(&self, timeout_secs: f64) -> Result<(), ProjectorError> {
+        let timeout = Duration::from_secs_f64(timeout_secs.max(0.0));
+        match self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(timeout) }) {
+            Ok(_) => Ok(()),
+            Err(wgpu::PollError::Timeout) => Err(ProjectorError::Timeout { after_secs: timeout_secs }),
+            Err(e) => Err(ProjectorError::Link(e.to_string())),
+        }
+    }
+}
+
+fn pick_adapter(instance: &wgpu::Instance, config: &HeadlessConfig) -> Result<wgpu::Adapter, ProjectorError> {
+    let backends = config.backends.with_env();
+    let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+    let seen = adapters
+        .iter()
+        .map(|a| {
+            let i = a.get_info();
+            format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    match config.adapter {
+        AdapterChoice::Software => adapters
+            .into_iter()
+            .find(|a| a.get_info().device_type == wgpu::DeviceType::Cpu)
+            .ok_or(ProjectorError::NoAdapter { wanted: format!("a CPU adapter on {backends:?}"), seen }),
+        AdapterChoice::Default => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .map_err(|e| ProjectorError::NoAdapter { wanted: format!("any adapter on {backends:?}: {e}"), seen }),
+    }
+}

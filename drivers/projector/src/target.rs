@@ -1,0 +1,128 @@
+//! The offscreen output and its read-back: the texture the present pass renders into,
+//! and a mappable buffer it is copied to so the bytes can be checked on the CPU.
+
+use crate::error::ProjectorError;
+use crate::gpu::GpuContext;
+use crate::pipeline::OUTPUT_FORMAT;
+use std::sync::mpsc;
+
+const BYTES_PER_TEXEL: u32 = 4;
+
+pub struct RenderTarget {
+    width: u32,
+    height: u32,
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    /// Rows in a texture→buffer copy start at multiples of COPY_BYTES_PER_ROW_ALIGNMENT.
+    padded_row_bytes: u32,
+}
+
+impl RenderTarget {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> RenderTarget {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("projector output"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OUTPUT_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let padded_row_bytes = padded_row_bytes(width);
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("projector read-back"),
+            size: padded_row_bytes as u64 * height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        RenderTarget { width, height, texture, view, readback, padded_row_bytes }
+    }
+
+    pub fn view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
+    /// Record the copy of the output into the read-back buffer.
+    pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row_bytes),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
+    }
+
+    /// Map the read-back buffer (after the copy was submitted) and return the image as
+    /// tightly packed RGB8, row 0 at the top, padding and alpha dropped.
+    pub fn read_rgb(&self, gpu: &GpuContext, timeout_secs: f64) -> Result<Vec<u8>, ProjectorError> {
+        let slice = self.readback.slice(..);
+        let (tx, rx) = mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |result| {
+            // The receiver lives until we have read it below; a failed send cannot happen.
+            let _ = tx.send(result);
+        });
+        gpu.wait_idle(timeout_secs)?;
+        match rx.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(ProjectorError::Link(format!("mapping the read-back buffer: {e}"))),
+            Err(_) => return Err(ProjectorError::Link("the read-back buffer was not mapped after the GPU went idle".into())),
+        }
+        let rgb = {
+            let mapped = slice.get_mapped_range().map_err(|e| ProjectorError::Link(format!("read-back range: {e}")))?;
+            strip_padding(&mapped, self.width, self.height, self.padded_row_bytes)
+        };
+        self.readback.unmap();
+        Ok(rgb)
+    }
+}
+
+/// Bytes per row of a copy, rounded up to wgpu's alignment.
+pub fn padded_row_bytes(width: u32) -> u32 {
+    let unpadded = width * BYTES_PER_TEXEL;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    unpadded.div_ceil(align) * align
+}
+
+/// Padded RGBA8 rows to tight RGB8.
+pub fn strip_padding(padded: &[u8], width: u32, height: u32, padded_row_bytes: u32) -> Vec<u8> {
+    let mut rgb = Vec::with_capacity(width as usize * height as usize * 3);
+    for row in padded.chunks_exact(padded_row_bytes as usize).take(height as usize) {
+        for px in row[..(width * BYTES_PER_TEXEL) as usize].chunks_exact(4) {
+            rgb.extend_from_slice(&px[..3]);
+        }
+    }
+    rgb
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_padded_to_the_copy_alignment() {
+        assert_eq!(padded_row_bytes(64), 256);
+        assert_eq!(padded_row_bytes(65), 512);
+        assert_eq!(padded_row_bytes(1), 256);
+    }
+
+    #[test]
+    fn padding_and_alpha_are_dropped_in_row_order() {
+        // 2×2 image, rows padded to 12 bytes (8 used).
+        let padded = [1, 2, 3, 255, 4, 5, 6, 255, 9, 9, 9, 9, 7, 8, 9, 255, 10, 11, 12, 255, 9, 9, 9, 9];
+        assert_eq!(strip_padding(&padded, 2, 2, 12), vec![1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]);
+    }
+}
