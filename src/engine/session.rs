@@ -331,6 +331,23 @@ impl Session {
             if !matches!(self.machine.state(), EngineState::Running | EngineState::Pausing) {
                 break;
             }
+            let active = rig.as_mut().ok_or_else(|| EngineError::Internal("rig gone".into()))?;
+            match self.ambient_light(active) {
+                Ok(None) => {}
+                Ok(Some(too_bright)) => {
+                    self.suspended(active, index, too_bright)?;
+                    continue;
+                }
+                Err(e) if e.is_link_loss() => {
+                    self.suspended(active, index, e.to_string())?;
+                    continue;
+                }
+                Err(e) => {
+                    self.reason = format!("ambient light check: {e}");
+                    self.event(EngineEvent::Fault);
+                    break;
+                }
+            }
             let pose = self.pose_for(index)?;
             let active = rig.as_mut().ok_or_else(|| EngineError::Internal("rig gone".into()))?;
             match self.run_pose(active, &pose)? {
@@ -350,7 +367,7 @@ impl Session {
                 PoseEnd::Interrupted => break,
                 PoseEnd::Suspend(cause) => {
                     let active = rig.as_mut().ok_or_else(|| EngineError::Internal("rig gone".into()))?;
-                    self.suspended(active, index, cause)?;
+                    self.suspended(active, index, cause.to_string())?;
                 }
                 PoseEnd::Fault(message) => {
                     self.reason = message;
@@ -747,10 +764,10 @@ impl Session {
 
     /// Make safe, then wait for the condition to clear for `clear_for_secs`; the pose is
     /// captured again from its start.
-    fn suspended(&mut self, rig: &mut ActiveRig, pose: usize, cause: DeviceError) -> Flow<()> {
+    fn suspended(&mut self, rig: &mut ActiveRig, pose: usize, cause: String) -> Flow<()> {
         self.event(EngineEvent::Suspend);
         tracing::warn!("suspending at pose {pose}: {cause}");
-        self.interruption(InterruptionKind::Suspend, &cause.to_string(), Some(pose))?;
+        self.interruption(InterruptionKind::Suspend, &cause, Some(pose))?;
         let _ = rig.projector.blank();
         let _ = rig.pan_tilt.halt();
         self.event(EngineEvent::SuspendComplete);
@@ -763,7 +780,8 @@ impl Session {
             checks += 1;
             let clear = rig.pan_tilt.position().is_ok()
                 && rig.pan_tilt.motion_status().map(|s| !matches!(s, vilcap_api::MotionStatus::Fault { .. })).unwrap_or(false)
-                && rig.cameras.iter().all(|c| c.settings().exposure_secs > 0.0 && probe_camera(c));
+                && rig.cameras.iter().all(|c| c.settings().exposure_secs > 0.0 && probe_camera(c))
+                && matches!(self.ambient_light(rig), Ok(None));
             self.observe(Observation::SuspendCheck { pose, checks, clear })?;
             self.take_requests(Some(pose))?;
             if self.machine.state() != EngineState::Suspended {
@@ -787,6 +805,30 @@ impl Session {
                 return Ok(());
             }
         }
+    }
+
+    /// The ambient-light suspender: with the projector blank, does any camera see more
+    /// than the rig allows? `Some(reason)` when it does. Runs before a pose's approach,
+    /// outside the pose's planned timeline, so it does not change what the pose records.
+    fn ambient_light(&self, rig: &mut ActiveRig) -> Result<Option<String>, DeviceError> {
+        let Some(spec) = self.rig.suspenders.clone() else { return Ok(None) };
+        rig.projector.blank()?;
+        for cam in rig.cameras.iter_mut() {
+            let before = cam.settings().exposure_secs;
+            cam.set_exposure_secs(spec.ambient_check_exposure_secs)?;
+            let frame = cam.grab(self.plan.template.grab_timeout_secs)?;
+            cam.set_exposure_secs(before)?;
+            let n = frame.samples.len().max(1) as f64;
+            let mean_counts = frame.samples.iter().map(|z| *z as f64).sum::<f64>() / n - frame.meta.pedestal_counts;
+            let rate = mean_counts / frame.meta.exposure_secs;
+            if rate > spec.ambient_max_counts_per_sec {
+                return Ok(Some(format!(
+                    "ambient light: camera {} sees {rate:.0} counts/s with the screen dark (limit {})",
+                    frame.meta.camera, spec.ambient_max_counts_per_sec
+                )));
+            }
+        }
+        Ok(None)
     }
 
     /// The cleanup path and the closing records.

@@ -87,7 +87,8 @@ fn done_leaves_the_rig_safe_and_parked() {
     assert_manifest("done", &run, RunState::Done, Some(ExitStatus::Done), 3);
     // Frames were really shown and grabbed (the checks above are not vacuous).
     assert!(sim.projector.state().frames_shown > 0);
-    assert_eq!(sim.cameras[0].state().frames_grabbed, 6);
+    // 6 frames of the plan, and one dark frame per pose for the ambient-light check.
+    assert_eq!(sim.cameras[0].state().frames_grabbed, 6 + 3);
     assert_eq!(sim.pan_tilt.state().moves_started, 7, "two moves per pose, then the park");
 }
 

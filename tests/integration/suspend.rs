@@ -106,7 +106,11 @@ fn a_camera_link_cut_mid_pose_suspends_and_the_run_completes_as_if_uninterrupted
     // The rig ended safe; the dropped partial pose's grab never happened twice.
     let cam = sim.cameras[0].state();
     assert!(!cam.streaming && cam.lifecycle == LifecycleState::Finalized, "{cam:?}");
-    assert_eq!(cam.frames_grabbed, 7, "6 frames committed plus the one grabbed in pose 1 before the cut");
+    // 6 frames committed plus the one grabbed in pose 1 before the cut, and the
+    // ambient-light check's dark frames: one before each pose started (0, 1, 1 again,
+    // 2) and one at every suspend check that found the link back.
+    let clear_checks = checks.iter().filter(|c| c.clear).count() as u64;
+    assert_eq!(cam.frames_grabbed, 7 + 4 + clear_checks, "{checks:?}");
     assert!(sim.projector.state().blank);
 }
 
@@ -137,4 +141,58 @@ fn a_link_that_never_comes_back_gives_up_and_the_failed_cleanup_is_broken() {
     let (plan, rig) = two_poses_plan(tmp.path());
     let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, RunOptions::default()).unwrap();
     assert_eq!(comparable_records(&run).unwrap(), comparable_records(&straight.run).unwrap());
+}
+
+#[test]
+fn room_light_before_a_pose_suspends_until_it_is_gone_and_changes_no_record() {
+    let policy = SuspendPolicy { poll_secs: 0.5, clear_for_secs: 1.0, give_up_after_secs: 60.0 };
+    let tmp = tempfile::tempdir().unwrap();
+    let (plan, rig) = two_poses_plan(tmp.path());
+    assert!(rig.rig.suspenders.is_some(), "the sim rig checks for ambient light");
+    let reference = start_run(&plan, &rig, &tmp.path().join("reference"), true, RunOptions::default()).unwrap();
+    let slot: Arc<Mutex<Option<SimHandles>>> = Arc::new(Mutex::new(None));
+    let (slot2, slot3) = (slot.clone(), slot.clone());
+    let checks = Arc::new(Mutex::new(Vec::new()));
+    let checks2 = checks.clone();
+    let observer: vilcap::engine::Observer = Box::new(move |o| {
+        let guard = slot2.lock().unwrap();
+        let sim = guard.as_ref().expect("handles are set before the run");
+        match o {
+            // The last step of pose 0 (its checkpoint): a door opens before pose 1.
+            Observation::StepDone { pose: 0, step: 9 } => sim.cameras[0].set_ambient_electrons_per_sec(1e6),
+            Observation::SuspendCheck { checks, clear, .. } => {
+                checks2.lock().unwrap().push(*clear);
+                if *checks == 2 {
+                    sim.cameras[0].set_ambient_electrons_per_sec(0.0);
+                }
+            }
+            _ => {}
+        }
+        ObserverAction::Continue
+    });
+    let (run, _sim, outcome) = start_session_on_sim(
+        &plan,
+        &rig,
+        &tmp.path().join("runs"),
+        move |h| *slot3.lock().unwrap() = Some(h.clone()),
+        Some(observer),
+        policy,
+    );
+    let outcome = outcome.unwrap();
+    assert_eq!(outcome.exit, ExitStatus::Done, "{}", outcome.reason);
+    let checks = checks.lock().unwrap().clone();
+    assert_eq!(&checks[..2], &[false, false], "the light is seen while it is on: {checks:?}");
+    assert!(checks[2..].iter().all(|c| *c) && checks.len() >= 4, "and clear for the hysteresis after: {checks:?}");
+    let journal = read_journal(&run.journal_path()).unwrap();
+    let suspends: Vec<_> = journal
+        .docs
+        .iter()
+        .filter_map(|d| match d {
+            Document::Interruption(i) if i.what == InterruptionKind::Suspend => Some(i.reason.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(suspends.len(), 1);
+    assert!(suspends[0].contains("ambient light"), "{suspends:?}");
+    assert_eq!(comparable_records(&run).unwrap(), comparable_records(&reference.run).unwrap());
 }

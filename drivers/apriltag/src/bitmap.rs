@@ -100,3 +100,68 @@ impl TagBitmap {
         Ok(img)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::family::Tag36h11;
+    use crate::ffi;
+
+    /// libapriltag's own rendering, copied out and freed.
+    fn c_render(fam: &Tag36h11, id: u32) -> (u32, Vec<u8>) {
+        // SAFETY: live family and an id below ncodes (the caller's loop bound).
+        let im = unsafe { ffi::apriltag_to_image(fam.as_ptr(), id as i32) };
+        assert!(!im.is_null());
+        // SAFETY: `im` is a live image of width x height with `stride` bytes per row;
+        // it is destroyed once, after the copy.
+        unsafe {
+            let i = &*im;
+            assert_eq!(i.width, i.height);
+            let n = i.width as usize;
+            let mut out = Vec::with_capacity(n * n);
+            for y in 0..n {
+                out.extend_from_slice(std::slice::from_raw_parts(i.buf.add(y * i.stride as usize), n));
+            }
+            ffi::image_u8_destroy(im);
+            (n as u32, out)
+        }
+    }
+
+    #[test]
+    fn every_tag36h11_code_matches_apriltag_to_image() {
+        let fam = Tag36h11::create().unwrap();
+        let n = tag36h11_ncodes().unwrap();
+        assert_eq!(n, 587);
+        for id in 0..n {
+            let ours = tag_bitmap(id).unwrap();
+            let (side, theirs) = c_render(&fam, id);
+            assert_eq!(ours.size_cells, side, "id {id}");
+            assert_eq!(ours.cells, theirs, "id {id}");
+        }
+    }
+
+    #[test]
+    fn classic_layout_has_white_ring_and_black_border() {
+        let t = tag_bitmap(7).unwrap();
+        assert_eq!((t.size_cells, t.border_start_cell, t.width_at_border_cells), (10, 1, 8));
+        for i in 0..10 {
+            for (x, y) in [(i, 0), (i, 9), (0, i), (9, i)] {
+                assert_eq!(t.cell(x, y), Some(WHITE), "ring ({x},{y})");
+            }
+        }
+        for i in 1..9 {
+            for (x, y) in [(i, 1), (i, 8), (1, i), (8, i)] {
+                assert_eq!(t.cell(x, y), Some(BLACK), "border ({x},{y})");
+            }
+        }
+        assert_eq!(t.cell(10, 0), None);
+    }
+
+    #[test]
+    fn unknown_id_is_a_typed_error() {
+        assert!(matches!(
+            tag_bitmap(587),
+            Err(crate::AprilTagError::UnknownTagId { id: 587, ncodes: 587, .. })
+        ));
+    }
+}

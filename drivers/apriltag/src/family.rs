@@ -109,3 +109,54 @@ impl FamilyLayout {
         Ok(CELL.get_or_init(|| layout))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// If the generated structs did not match Debian's library (the 3.2.0 `int` vs
+    /// 3.3.0 `bool` trap), these fields would read as garbage.
+    #[test]
+    fn tag36h11_fields_read_as_documented() {
+        let fam = Tag36h11::create().unwrap();
+        // SAFETY: live family, plain field reads.
+        let f = unsafe { &*fam.as_ptr() };
+        assert_eq!(f.ncodes, 587);
+        assert_eq!(f.nbits, 36);
+        assert_eq!(f.width_at_border, 8);
+        assert_eq!(f.total_width, 10);
+        assert!(!f.reversed_border);
+        assert_eq!(f.h, 11);
+        // SAFETY: `name` is a NUL-terminated string owned by the family.
+        let name = unsafe { std::ffi::CStr::from_ptr(f.name) };
+        assert_eq!(name.to_str().unwrap(), FAMILY_NAME);
+        let layout = FamilyLayout::read(&fam).unwrap();
+        assert_eq!(layout.codes.len(), 587);
+        // tag36h11's data bits fill the 6x6 interior of the 8x8 black square.
+        assert!(layout.bit_x.iter().chain(&layout.bit_y).all(|&b| (1..=6).contains(&b)));
+    }
+
+    /// Reads the detector's defaults through the generated struct: a layout mismatch
+    /// after the first `bool` (refine_edges) would shift decode_sharpening and qtp.
+    #[test]
+    fn detector_defaults_read_through_bindings() {
+        // SAFETY: create/destroy pair; plain field reads in between.
+        unsafe {
+            let td = ffi::apriltag_detector_create();
+            assert!(!td.is_null());
+            let d = &*td;
+            assert_eq!(d.nthreads, 1);
+            assert_eq!(d.quad_decimate, 2.0);
+            assert_eq!(d.quad_sigma, 0.0);
+            assert!(d.refine_edges);
+            assert_eq!(d.decode_sharpening, 0.25);
+            assert!(!d.debug);
+            assert_eq!(d.qtp.min_cluster_pixels, 5);
+            assert_eq!(d.qtp.max_nmaxima, 10);
+            assert_eq!(d.qtp.max_line_fit_mse, 10.0);
+            assert_eq!(d.qtp.min_white_black_diff, 5);
+            assert_eq!(d.qtp.deglitch, 0);
+            ffi::apriltag_detector_destroy(td);
+        }
+    }
+}

@@ -139,9 +139,9 @@ mod tests {
 
     #[test]
     fn profile_units_convert_both_ways() {
-        // 0.229 rev/min = 0.023981 rad/s; 214.577 rev/min² = 0.374515 rad/s².
+        // 0.229 rev/min = 0.023981 rad/s; 214.577 rev/min² = 0.374508 rad/s².
         assert!((VELOCITY_UNIT_RAD_PER_SEC - 0.023981).abs() < 1e-6);
-        assert!((ACCEL_UNIT_RAD_PER_SEC2 - 0.374515).abs() < 1e-6);
+        assert!((ACCEL_UNIT_RAD_PER_SEC2 - 0.374508).abs() < 1e-6);
         assert_eq!(rad_per_sec_to_profile_velocity(1.0), 42);
         assert!((profile_velocity_to_rad_per_sec(42) - 1.0).abs() < VELOCITY_UNIT_RAD_PER_SEC);
         assert_eq!(rad_per_sec_to_profile_velocity(0.0), 1, "0 would mean unlimited");

@@ -8,7 +8,7 @@
 use crate::control_table as ct;
 use crate::link::Link;
 use crate::packet::{self, StatusPacket};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::Mutex;
 use std::time::Duration;
 use vilcap_api::{
     AxisLimits, DeviceError, DeviceInfo, DeviceResult, Lifecycle, MotionStatus, MoveCommand, PanTilt, PanTiltLimits,
@@ -105,28 +105,21 @@ impl DynamixelPanTilt {
         PanTiltPosition { pan_rad: ct::position_to_rad(steps[0], z[0]), tilt_rad: ct::position_to_rad(steps[1], z[1]) }
     }
 
-    fn link(&self) -> DeviceResult<MutexGuard<'_, Option<Link>>> {
-        let guard = self.link.lock().unwrap_or_else(|p| p.into_inner());
-        if guard.is_none() {
-            return Err(DeviceError::WrongState { device: self.config.name.clone(), operation: "bus access".into(), state: "finalized".into() });
+    /// Run `f` on the link; refused once the link has been released.
+    fn with_link<T>(&self, f: impl FnOnce(&mut Link) -> DeviceResult<T>) -> DeviceResult<T> {
+        let mut guard = self.link.lock().unwrap_or_else(|p| p.into_inner());
+        match guard.as_mut() {
+            Some(link) => f(link),
+            None => Err(DeviceError::WrongState { device: self.config.name.clone(), operation: "bus access".into(), state: "finalized".into() }),
         }
-        Ok(guard)
     }
 
     fn transact(&self, packet: &packet::Packet, ids: &[u8], params_len: usize, operation: &str) -> DeviceResult<Vec<StatusPacket>> {
-        let mut guard = self.link()?;
-        match guard.as_mut() {
-            Some(link) => link.transact(packet, ids, params_len, operation),
-            None => unreachable!("link() checked"),
-        }
+        self.with_link(|link| link.transact(packet, ids, params_len, operation))
     }
 
     fn send(&self, packet: &packet::Packet) -> DeviceResult<()> {
-        let mut guard = self.link()?;
-        match guard.as_mut() {
-            Some(link) => link.send(packet),
-            None => unreachable!("link() checked"),
-        }
+        self.with_link(|link| link.send(packet))
     }
 
     /// One register of both servos, as [pan, tilt] statuses.

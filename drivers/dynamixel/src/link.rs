@@ -36,10 +36,6 @@ impl Link {
         Link { transport, decoder: Decoder::new(), device: device.to_string(), reply_timeout }
     }
 
-    pub fn port_name(&self) -> &str {
-        self.transport.name()
-    }
-
     fn send_fresh(&mut self, packet: &Packet) -> DeviceResult<()> {
         self.transport.discard_input()?;
         self.decoder.clear();

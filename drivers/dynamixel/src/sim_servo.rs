@@ -185,9 +185,10 @@ impl SimServo {
         match (torque_was, torque_is) {
             // Torque on: the servo heads for whatever Goal Position holds.
             (false, true) => self.start_motion(now),
-            // Torque off: the horn stays where it is.
+            // Torque off: the horn stays where it is (on a whole step, as the encoder
+            // reads it, so a later torque-on holds it without creeping).
             (true, false) => {
-                self.rest_steps = self.current_steps(now);
+                self.rest_steps = self.current_steps(now).round();
                 self.motion = None;
             }
             // A goal written with torque off is stored and ignored until torque on.
@@ -286,12 +287,13 @@ mod tests {
     #[test]
     fn torque_off_ignores_goals_and_torque_on_heads_for_the_stored_goal() {
         let mut s = servo();
+        s.write(ct::PROFILE_VELOCITY.address, &42u32.to_le_bytes(), t(0.0)).unwrap();
         s.write(ct::GOAL_POSITION.address, &2500u32.to_le_bytes(), t(0.0)).unwrap();
         s.refresh(t(5.0));
         assert_eq!((s.present_position(), s.moving()), (2100, false));
         s.write(ct::TORQUE_ENABLE.address, &[1], t(5.0)).unwrap();
-        s.refresh(t(5.0 + 1e-3));
-        assert!(s.moving(), "the stored goal is the jump a driver must prevent");
+        s.refresh(t(5.1));
+        assert!(s.moving() && s.present_position() > 2100, "the stored goal is the jump a driver must prevent");
     }
 
     #[test]

@@ -20,7 +20,8 @@ pub struct HeadlessConfig {
     /// Nominal refresh the engine plans with; a headless output has no scan-out.
     pub refresh_hz: f64,
     pub adapter: AdapterChoice,
-    /// Backends to look for adapters on; `WGPU_BACKEND` overrides them as wgpu documents.
+    /// Backends to look for adapters on. Left at `all()`, `WGPU_BACKEND` picks them (as
+    /// wgpu documents); a set chosen here is kept, so code that names a backend gets it.
     pub backends: wgpu::Backends,
     /// Real-time safety bound on one render plus read-back (not part of the schedule).
     pub gpu_timeout_secs: f64,
@@ -37,6 +38,15 @@ impl HeadlessConfig {
             backends: wgpu::Backends::all(),
             // Generous: lavapipe on two loaded cores renders a 4K frame in well under this.
             gpu_timeout_secs: 30.0,
+        }
+    }
+
+    /// The backends actually searched (see [`Self::backends`]).
+    pub fn effective_backends(&self) -> wgpu::Backends {
+        if self.backends == wgpu::Backends::all() {
+            self.backends.with_env()
+        } else {
+            self.backends
         }
     }
 

@@ -20,7 +20,7 @@ pub struct GpuContext {
 impl GpuContext {
     pub fn open(config: &HeadlessConfig) -> Result<GpuContext, ProjectorError> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = config.backends.with_env();
+        desc.backends = config.effective_backends();
         let instance = wgpu::Instance::new(desc);
         let adapter = pick_adapter(&instance, config)?;
         let adapter_info = adapter.get_info();
@@ -54,13 +54,18 @@ impl GpuContext {
         }
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let out = work();
+        // wgpu-core panics instead of reporting for some invalid input, e.g. a texture
+        // made by another instance ("Cannot get non-existent resource"). That must not
+        // take a capture down: it becomes this call's typed error. Our own state is not
+        // half-updated by it (nothing of ours changes inside `work`).
+        let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
         // Scopes pop innermost first.
         let validation = pollster::block_on(validation.pop());
         let oom = pollster::block_on(oom.pop());
-        match validation.or(oom) {
-            Some(e) => Err(ProjectorError::Gpu(e.to_string())),
-            None => Ok(out),
+        match (out, validation.or(oom)) {
+            (_, Some(e)) => Err(ProjectorError::Gpu(e.to_string())),
+            (Err(panic), None) => Err(ProjectorError::Gpu(format!("wgpu refused the commands: {}", panic_message(&*panic)))),
+            (Ok(out), None) => Ok(out),
         }
     }
 
@@ -75,8 +80,18 @@ impl GpuContext {
     }
 }
 
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = panic.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = panic.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "a panic without a message".into()
+    }
+}
+
 fn pick_adapter(instance: &wgpu::Instance, config: &HeadlessConfig) -> Result<wgpu::Adapter, ProjectorError> {
-    let backends = config.backends.with_env();
+    let backends = config.effective_backends();
     let adapters = pollster::block_on(instance.enumerate_adapters(backends));
     let seen = adapters
         .iter()

@@ -5,7 +5,7 @@
 use crate::config::HeadlessConfig;
 use crate::error::ProjectorError;
 use crate::gpu::GpuContext;
-use crate::pipeline::{PresentPipeline, OUTPUT_FORMAT};
+use crate::pipeline::PresentPipeline;
 use crate::quantize;
 use crate::target::RenderTarget;
 use std::sync::Arc;
@@ -13,6 +13,9 @@ use vilcap_api::{
     Clock, ClockTime, DeviceInfo, DeviceResult, FrameContent, Lifecycle, LifecycleState, Presentation, PresentationSource,
     Projector, ProjectorFrame, ProjectorRead,
 };
+
+/// Format of the CPU frames' upload textures: already-quantised levels.
+const UPLOAD_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// What the output held after the last render, as read back from the GPU.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -76,10 +79,15 @@ impl HeadlessProjector {
         self.output.as_ref().map(|o| &o.gpu.queue)
     }
 
-    /// Show a texture already on this projector's device, with no CPU round trip.
-    /// It must be 2-D, the output's size (or 1×1 for a uniform field), single-sampled,
-    /// float-sampled (any unorm or float format; values are drive values, not
-    /// sRGB-decoded unless its format says so) and have `TEXTURE_BINDING` usage.
+    /// Show a texture already on the GPU, with no CPU round trip: it is bound and
+    /// rendered by the same present pass as CPU frames.
+    ///
+    /// It must be made on [`Self::device`], 2-D, the output's size (or 1×1 for a
+    /// uniform field), single-sampled, float-sampled, with `TEXTURE_BINDING` usage.
+    /// Texels are drive values; use a linear format (`Rgba8Unorm`, `Rgba16Float`,
+    /// `Rgba32Float`): an `*Srgb` format would be decoded on load. Values are stored
+    /// by the GPU's float→unorm conversion (round to nearest on lavapipe), so exact
+    /// halves may round differently from [`crate::quantize::level`].
     pub fn show_texture(&mut self, texture: &wgpu::Texture, frame_code: u64) -> DeviceResult<Presentation> {
         self.present("show_texture", Some(frame_code), Source::Texture(texture))
     }
@@ -113,15 +121,23 @@ impl HeadlessProjector {
             return Err(self.fail(ProjectorError::WrongState { operation: "render".into(), state: self.state.to_string() }));
         };
         let result = (|| {
-            let texture = match source {
-                Source::Black => None,
-                Source::Frame(frame) => Some(upload(out, frame, size)?),
+            // Every check that can be made on the CPU comes first, as a typed error.
+            let (texture, upload) = match source {
+                Source::Black => (None, None),
+                Source::Frame(frame) => {
+                    let texture = upload_target(out, frame, size)?;
+                    (Some(texture), Some((texture, quantize::rgba8(&frame.content))))
+                }
                 Source::Texture(texture) => {
                     PresentPipeline::check_source(texture, size)?;
-                    Some(texture)
+                    (Some(texture), None)
                 }
             };
+            // The upload is inside the error scope too, so its errors belong to this call.
             out.gpu.checked(|| {
+                if let Some((texture, texels)) = &upload {
+                    write_texels(&out.gpu.queue, texture, texels);
+                }
                 let mut encoder = out.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("present") });
                 out.pipeline.encode(&out.gpu.device, &mut encoder, out.target.view(), texture);
                 out.target.encode_copy(&mut encoder);
@@ -140,17 +156,16 @@ impl HeadlessProjector {
     }
 }
 
-/// Check a frame against the output and write its quantised drive values into the
-/// matching upload texture.
-fn upload<'a>(out: &'a Output, frame: &ProjectorFrame, size: (u32, u32)) -> Result<&'a wgpu::Texture, ProjectorError> {
+/// Check a frame against the output and pick the upload texture that fits its content.
+fn upload_target<'a>(out: &'a Output, frame: &ProjectorFrame, size: (u32, u32)) -> Result<&'a wgpu::Texture, ProjectorError> {
     if (frame.width, frame.height) != size {
         return Err(ProjectorError::BadSource(format!(
             "frame of {}x{} on a {}x{} projector",
             frame.width, frame.height, size.0, size.1
         )));
     }
-    let texture = match &frame.content {
-        FrameContent::Uniform(_) => &out.uniform,
+    match &frame.content {
+        FrameContent::Uniform(_) => Ok(&out.uniform),
         FrameContent::Pixels(p) => {
             let expected = size.0 as usize * size.1 as usize * 3;
             if p.len() != expected {
@@ -162,17 +177,20 @@ fn upload<'a>(out: &'a Output, frame: &ProjectorFrame, size: (u32, u32)) -> Resu
                     size.1
                 )));
             }
-            &out.pixels
+            Ok(&out.pixels)
         }
-    };
+    }
+}
+
+/// Write tightly packed RGBA8 texels covering the whole texture.
+fn write_texels(queue: &wgpu::Queue, texture: &wgpu::Texture, texels: &[u8]) {
     let extent = texture.size();
-    out.gpu.queue.write_texture(
+    queue.write_texture(
         texture.as_image_copy(),
-        &quantize::rgba8(&frame.content),
+        texels,
         wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(extent.width * 4), rows_per_image: Some(extent.height) },
         extent,
     );
-    Ok(texture)
 }
 
 fn upload_texture(device: &wgpu::Device, label: &str, width: u32, height: u32) -> wgpu::Texture {
@@ -182,8 +200,9 @@ fn upload_texture(device: &wgpu::Device, label: &str, width: u32, height: u32) -
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        // Same non-sRGB format as the output: a texel k loads as k/255 and stores as k.
-        format: OUTPUT_FORMAT,
+        // Non-sRGB, so a texel k loads as k/255 (no decode). Its own constant, not the
+        // output's: were both sRGB, decode and encode would cancel and hide the error.
+        format: UPLOAD_FORMAT,
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     })
@@ -207,10 +226,15 @@ impl Lifecycle for HeadlessProjector {
         if self.state != LifecycleState::Unconfigured {
             return Err(self.fail(ProjectorError::WrongState { operation: "configure".into(), state: self.state.to_string() }));
         }
+        // The cheap check first, so an impossible size needs no GPU to be refused.
+        let sides = [("width_px", self.config.width_px), ("height_px", self.config.height_px)];
+        if let Some((quantity, _)) = sides.iter().find(|(_, v)| *v == 0) {
+            return Err(self.fail(ProjectorError::Size { quantity: quantity.to_string(), requested: 0.0, min: 1.0, max: f64::INFINITY }));
+        }
         let gpu = GpuContext::open(&self.config).map_err(|e| self.fail(e))?;
         let max = gpu.max_texture_side();
-        for (quantity, value) in [("width_px", self.config.width_px), ("height_px", self.config.height_px)] {
-            if value == 0 || value > max {
+        for (quantity, value) in sides {
+            if value > max {
                 return Err(self.fail(ProjectorError::Size { quantity: quantity.into(), requested: value as f64, min: 1.0, max: max as f64 }));
             }
         }

@@ -5,7 +5,7 @@ use crate::error::ProjectorError;
 
 /// The output's format: 8 bits per primary, stored linearly as round(v·255). Not an
 /// sRGB format: that would re-encode drive values on store (image-formation.md).
-pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 const SHADER: &str = include_str!("../../../shaders/present.wgsl");
 

@@ -20,6 +20,8 @@ pub struct SimCameraState {
     pub streaming: bool,
     pub frames_grabbed: u64,
     pub link_cut: bool,
+    /// Room light reaching every pixel, whatever the projector shows.
+    pub ambient_electrons_per_sec: f64,
 }
 
 #[derive(Clone)]
@@ -37,6 +39,10 @@ impl SimCameraHandle {
     /// Cut or restore the link (a pulled cable): calls fail as transport errors.
     pub fn cut_link(&self, cut: bool) {
         self.lock().link_cut = cut;
+    }
+    /// Switch room light on or off (an ambient-light suspender's condition).
+    pub fn set_ambient_electrons_per_sec(&self, rate: f64) {
+        self.lock().ambient_electrons_per_sec = rate.max(0.0);
     }
 }
 
@@ -61,7 +67,13 @@ impl SimCamera {
             pixel_format: PixelFormat::Mono16,
             roi: Roi { x: 0, y: 0, width: spec.width_px, height: spec.height_px },
         };
-        let state = SimCameraState { lifecycle: LifecycleState::Unconfigured, streaming: false, frames_grabbed: 0, link_cut: false };
+        let state = SimCameraState {
+            lifecycle: LifecycleState::Unconfigured,
+            streaming: false,
+            frames_grabbed: 0,
+            link_cut: false,
+            ambient_electrons_per_sec: 0.0,
+        };
         SimCamera {
             spec: spec.clone(),
             physics: physics.clone(),
@@ -110,6 +122,7 @@ impl SimCamera {
         let luminance = (drive[0] as f64 + drive[1] as f64 + drive[2] as f64) / 3.0;
         let screen = self.physics.white_signal_electrons_per_sec * (luminance + BLACK_LEVEL_FRACTION);
         let exposure = self.settings.exposure_secs;
+        let ambient = self.handle.lock().ambient_electrons_per_sec;
         let gain = 10f64.powf(self.settings.gain_db / 20.0);
         let k = self.physics.electrons_per_count / gain;
         let max_counts = ((1u32 << self.spec.bit_depth) - 1) as f64;
@@ -123,6 +136,7 @@ impl SimCamera {
                 let x = (col as f64 + 0.5) / w - 0.5;
                 let y = ((row as f64 + 0.5) / h - 0.5) * h / w;
                 let mean_e = (screen * Self::albedo(x, y, pose.pan_rad, pose.tilt_rad)
+                    + ambient
                     + self.physics.dark_current_electrons_per_sec)
                     * exposure;
                 let photons = if mean_e > 0.0 {

@@ -26,6 +26,20 @@ pub struct RigFile {
     pub cameras: Vec<CameraSpec>,
     #[serde(default)]
     pub simulation: Option<SimulationSpec>,
+    #[serde(default)]
+    pub suspenders: Option<SuspendersSpec>,
+}
+
+/// Conditions that suspend a capture until they clear (besides a lost link or a
+/// pan/tilt fault, which always do).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuspendersSpec {
+    /// Before each pose, every camera takes a frame of the blanked screen; a mean rate
+    /// above this (room light: a door opened, a lamp on) suspends the capture.
+    pub ambient_max_counts_per_sec: f64,
+    /// Exposure of that check frame.
+    pub ambient_check_exposure_secs: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -64,11 +64,7 @@ fn typed_lifecycle_runs_through_and_names_the_software_adapter() {
 #[test]
 fn no_adapter_is_a_typed_error_not_a_panic() {
     let _serial = serial();
-    if std::env::var_os("WGPU_BACKEND").is_some() {
-        // WGPU_BACKEND overrides the configured backends by design; this test needs
-        // to choose them itself. Say so instead of passing silently.
-        panic!("unset WGPU_BACKEND for this test: it overrides the empty backend set under test");
-    }
+    // An explicit backend set is kept even when WGPU_BACKEND is set (config.rs).
     let config = HeadlessConfig::new("nowhere", W, H).with_adapter(AdapterChoice::Software).with_backends(wgpu::Backends::empty());
     let mut p = HeadlessProjector::new(config, Arc::new(WallClock::new()));
     let err = p.on_configure().expect_err("no backends, so no adapter");

@@ -1,7 +1,7 @@
 //! Showing a texture that is already on the GPU (the compositing pass's output).
 
 use crate::support::*;
-use vilcap_api::{DeviceError, ProjectorRead};
+use vilcap_api::{DeviceError, Projector, ProjectorRead};
 use vilcap_projector::HeadlessProjector;
 
 fn float_texture(p: &HeadlessProjector, width: u32, height: u32, usage: wgpu::TextureUsages) -> wgpu::Texture {
@@ -50,4 +50,18 @@ fn unusable_textures_are_refused_with_typed_errors() {
     let err = p.show_texture(&unbindable, 2).expect_err("a texture without TEXTURE_BINDING");
     assert!(matches!(&err, DeviceError::Unsupported { what, .. } if what.contains("TEXTURE_BINDING")), "{err:?}");
     assert!(p.last_readback().is_none(), "nothing was rendered");
+}
+
+#[test]
+fn a_texture_from_another_device_is_a_typed_gpu_error_not_a_panic() {
+    let _serial = serial();
+    let (mut p, _clock) = active();
+    let (other, _other_clock) = active();
+    let foreign = float_texture(&other, W, H, wgpu::TextureUsages::TEXTURE_BINDING);
+    // Passes every CPU check; only wgpu's validation can see the device mismatch.
+    let err = p.show_texture(&foreign, 5).expect_err("a texture of another device");
+    assert!(matches!(err, DeviceError::DeviceReported { code: vilcap_projector::error::GPU_ERROR_CODE, .. }), "{err:?}");
+    // The projector still works afterwards.
+    p.show(&frame_of(&pattern(), 6)).expect("show after a refused texture");
+    assert_same_image(&p.last_readback().expect("read-back").2, &pattern());
 }

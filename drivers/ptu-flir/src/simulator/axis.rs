@@ -35,6 +35,8 @@ impl Move {
 pub struct AxisSim {
     rest: i64,
     active: Option<Move>,
+    /// The last commanded goal (a stalled axis never gets there).
+    goal: i64,
     /// The load (what a camera would see) as opposed to the motor (what is reported).
     load: i64,
     backlash_pos: i64,
@@ -47,7 +49,7 @@ pub struct AxisSim {
 impl AxisSim {
     pub fn new(position: i64, backlash_pos: i64, speed_pos_per_sec: i64, accel_pos_per_sec2: i64) -> Self {
         // As if the last move was forward: the load trails the motor by the dead band.
-        AxisSim { rest: position, active: None, load: position - backlash_pos, backlash_pos, speed_pos_per_sec, accel_pos_per_sec2, stall: false }
+        AxisSim { rest: position, active: None, goal: position, load: position - backlash_pos, backlash_pos, speed_pos_per_sec, accel_pos_per_sec2, stall: false }
     }
 
     /// The motor position (what `PP`/`TP` report).
@@ -56,7 +58,7 @@ impl AxisSim {
     }
 
     pub fn target(&self) -> i64 {
-        self.active.map_or(self.rest, |m| m.to)
+        self.goal
     }
 
     pub fn moving(&self, now: ClockTime) -> bool {
@@ -88,6 +90,7 @@ impl AxisSim {
         let from = self.position(now);
         let stop_at = self.stall.then_some(from + (to - from) / 2);
         self.rest = from;
+        self.goal = to;
         self.active = Some(Move { from, to, start: now, speed: self.speed_pos_per_sec as f64, accel: self.accel_pos_per_sec2 as f64, stop_at });
     }
 
@@ -95,12 +98,14 @@ impl AxisSim {
     pub fn halt(&mut self, now: ClockTime) {
         self.settle(now);
         self.rest = self.position(now);
+        self.goal = self.rest;
         self.active = None;
     }
 
     /// Where a reset leaves the axis.
     pub fn place(&mut self, position: i64) {
         self.rest = position;
+        self.goal = position;
         self.active = None;
         self.load = position - self.backlash_pos;
     }

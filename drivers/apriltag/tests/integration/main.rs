@@ -1,0 +1,7 @@
+//! One integration-test binary for the crate (linking stays cheap).
+
+mod board_detect;
+mod board_file;
+mod board_geometry;
+mod common;
+mod detect_basics;
