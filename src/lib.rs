@@ -9,4 +9,5 @@ pub mod embedded;
 pub mod engine;
 pub mod plan;
 pub mod records;
+pub mod rig_state;
 pub mod runner;

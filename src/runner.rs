@@ -172,8 +172,13 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
     let plan_json = serde_json::to_vec_pretty(&plan_file).map_err(|e| RunError::Rig(format!("serialising the plan: {e}")))?;
     write_atomic(&*opts.storage, &run.abs(PLAN_FILE), &plan_json)?;
     write_atomic(&*opts.storage, &run.abs(RIG_COPY), rig.text.as_bytes())?;
-    let park = park_position(&rig.rig);
-    let devices = devices_for(&rig.rig, dry_run, plan.seed, park)?;
+    // A simulated unit starts where this rig's unit was left (a real one reports it).
+    let runs_root = run.path.parent().unwrap_or(Path::new("."));
+    let initial = match crate::rig_state::RigStateStore::new(runs_root, &rig.rig.name).load()? {
+        Some(state) => state.pan_tilt,
+        None => park_position(&rig.rig),
+    };
+    let devices = devices_for(&rig.rig, dry_run, plan.seed, initial)?;
     let name = run.name.clone();
     let (setup, sim, clock) = setup(run.clone(), plan.clone(), rig.rig.clone(), devices, dry_run, opts);
     let started = clock.now();

@@ -113,18 +113,16 @@ pub fn interrupted_run(plan: &Plan, rig: &LoadedRig, runs_root: &Path, how: Inte
         }
     });
     std::fs::create_dir_all(runs_root).map_err(|e| e.to_string())?;
-    let before: Vec<_> = std::fs::read_dir(runs_root).map_err(|e| e.to_string())?.flatten().map(|e| e.path()).collect();
+    let before: Vec<_> = RunDir::list(runs_root).map_err(|e| e.to_string())?.into_iter().map(|r| r.path).collect();
     let opts = RunOptions { observer: Some(observer), ..RunOptions::default() };
     let run = match start_run(plan, rig, runs_root, true, opts) {
         Ok(r) => r.run,
         Err(RunError::Engine(EngineError::SimulatedCrash)) => {
-            let new = std::fs::read_dir(runs_root)
+            let run = RunDir::list(runs_root)
                 .map_err(|e| e.to_string())?
-                .flatten()
-                .map(|e| e.path())
-                .find(|p| !before.contains(p))
+                .into_iter()
+                .find(|r| !before.contains(&r.path))
                 .ok_or("crashed run left no folder")?;
-            let run = RunDir::open(&new).map_err(|e| e.to_string())?;
             recover_run(&run, &RealStorage).map_err(|e| e.to_string())?;
             run
         }

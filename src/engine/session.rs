@@ -12,6 +12,7 @@ use crate::engine::control::{ControlAction, ControlInbox, ControlRequest};
 use crate::engine::devices::{bring_up, cleanup, wait_for_motion, ActiveRig, CleanupOptions, DeviceSet};
 use crate::engine::replay::Progress;
 use crate::engine::state::{EngineEvent, EngineState, StateMachine};
+use crate::rig_state::{ApproachDirection, RigStateStore};
 use crate::plan::{approach_secs, expand_pose, pose_body_secs, MovePurpose, Plan, PlannedPose, Segment, Step, View};
 use crate::records::{
     samples_sha256, utc_now_string, write_frame_exr, write_manifest, write_pose_result_exr, CheckpointDoc, ChoiceDoc,
@@ -717,6 +718,7 @@ impl Session {
         self.p.next_seq = next_seq;
         self.p.committed_poses.insert(pose.index);
         self.p.last_pan_tilt = Some(pan_tilt);
+        self.remember(pan_tilt, ApproachDirection::FromBelow);
         crate::crash::point("engine.after-commit");
         self.manifest(run_state(self.machine.state()), None)?;
         Ok(PoseEnd::Committed)
@@ -832,14 +834,23 @@ impl Session {
     }
 
     /// The cleanup path and the closing records.
-    fn finish(mut self, rig: ActiveRig) -> Flow<SessionOutcome> {
+    fn finish(mut self, mut rig: ActiveRig) -> Flow<SessionOutcome> {
         let state = self.machine.state();
         let park = match state {
             EngineState::Halting => None,
             _ => self.park_command(),
         };
+        // Where the unit will be left: parked, or wherever the halt stops it.
+        let left_at = match &park {
+            Some(p) => Ok(PanTiltPosition { pan_rad: p.pan_rad, tilt_rad: p.tilt_rad }),
+            None => rig.pan_tilt.halt().and_then(|()| rig.pan_tilt.position()),
+        };
         let opts = CleanupOptions { park, torque_after: self.rig.pan_tilt.torque_after_run };
-        match cleanup(rig, &opts, &self.clock) {
+        let cleaned = cleanup(rig, &opts, &self.clock);
+        if let Ok(position) = left_at {
+            self.remember(position, ApproachDirection::Unknown);
+        }
+        match cleaned {
             Ok(_) => self.event(EngineEvent::CleanupSucceeded),
             Err(e) => {
                 self.reason = format!("{}; {e}", self.reason);
@@ -854,6 +865,16 @@ impl Session {
             _ => ExitStatus::Broken,
         };
         self.close(exit)
+    }
+
+    /// Record where the unit is, for the next session on this rig. Not captured data:
+    /// a failure is logged as an error and the capture goes on.
+    fn remember(&self, position: PanTiltPosition, approach: ApproachDirection) {
+        let Some(root) = self.run.path.parent() else { return };
+        let store = RigStateStore::new(root, &self.plan.rig_name);
+        if let Err(e) = store.save(&*self.storage, &self.plan.rig_name, &self.run.id, position, approach) {
+            tracing::error!("cannot remember where the pan/tilt is: {e}");
+        }
     }
 
     fn park_command(&self) -> Option<MoveCommand> {

@@ -105,6 +105,19 @@ impl RunDir {
         Err(RecordsError::Exists { path: last_path })
     }
 
+    /// The run folders under `runs_root`, sorted by name (so by time within a name).
+    /// Other entries (the rig-state folder, stray files) are not runs and are skipped.
+    pub fn list(runs_root: &Path) -> RecordsResult<Vec<RunDir>> {
+        let entries = match std::fs::read_dir(runs_root) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(e) => return Err(RecordsError::io(runs_root, "list runs", e)),
+        };
+        let mut runs: Vec<RunDir> = entries.flatten().filter_map(|e| RunDir::open(&e.path()).ok()).collect();
+        runs.sort_by(|a, b| a.path.cmp(&b.path));
+        Ok(runs)
+    }
+
     /// Open an existing run folder; it must hold a journal, or at least the plan a
     /// run writes before its journal (a run cut short before its first document).
     pub fn open(path: &Path) -> RecordsResult<RunDir> {

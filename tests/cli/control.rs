@@ -36,9 +36,8 @@ fn start_capture(dir: &Path) -> (Child, std::path::PathBuf) {
     let child = vilcap_cmd(&runs, &["capture", seq.to_str().unwrap()]).spawn().unwrap();
     // The capture is live once its journal has its start document.
     wait_until("the run to start", BOUND, || {
-        std::fs::read_dir(&runs).ok().and_then(|mut d| d.next()).is_some_and(|e| {
-            e.map(|e| std::fs::read_to_string(e.path().join("journal.jsonl")).unwrap_or_default().contains("\"doc\":\"start\""))
-                .unwrap_or(false)
+        vilcap::records::RunDir::list(&runs).unwrap_or_default().first().is_some_and(|r| {
+            std::fs::read_to_string(r.journal_path()).unwrap_or_default().contains("\"doc\":\"start\"")
         })
     });
     (child, only_run(&runs))

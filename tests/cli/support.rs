@@ -27,7 +27,7 @@ pub fn vilcap_cmd(runs_root: &Path, args: &[&str]) -> Command {
 }
 
 pub fn only_run(runs_root: &Path) -> PathBuf {
-    let runs: Vec<PathBuf> = std::fs::read_dir(runs_root).unwrap().flatten().map(|e| e.path()).collect();
+    let runs: Vec<PathBuf> = vilcap::records::RunDir::list(runs_root).unwrap().into_iter().map(|r| r.path).collect();
     assert_eq!(runs.len(), 1, "{runs:?}");
     runs[0].clone()
 }

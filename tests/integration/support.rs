@@ -73,13 +73,9 @@ pub fn two_poses_plan(dir: &Path) -> (Plan, LoadedRig) {
 /// The one run folder under `runs_root` (for a session that returned an error and so
 /// no `RunResult`).
 pub fn single_run_dir(runs_root: &Path) -> vilcap::records::RunDir {
-    let dirs: Vec<PathBuf> = std::fs::read_dir(runs_root)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_dir())
-        .collect();
-    assert_eq!(dirs.len(), 1, "expected exactly one run folder under {}: {dirs:?}", runs_root.display());
-    vilcap::records::RunDir::open(&dirs[0]).unwrap()
+    let mut runs = vilcap::records::RunDir::list(runs_root).unwrap();
+    assert_eq!(runs.len(), 1, "expected exactly one run folder under {}", runs_root.display());
+    runs.remove(0)
 }
 
 /// Every file under `dir` (recursively), `/`-separated relative path → sha256 of its bytes.

@@ -35,11 +35,14 @@ pub fn tag36h11_ncodes() -> Result<u32, AprilTagError> {
 }
 
 pub(crate) fn render_code(fam: &FamilyLayout, id: u32) -> Result<TagBitmap, AprilTagError> {
-    let code = *fam.codes.get(id as usize).ok_or(AprilTagError::UnknownTagId {
-        id,
-        family: FAMILY_NAME,
-        ncodes: fam.codes.len() as u32,
-    })?;
+    let code = *fam
+        .codes
+        .get(id as usize)
+        .ok_or(AprilTagError::UnknownTagId {
+            id,
+            family: FAMILY_NAME,
+            ncodes: fam.codes.len() as u32,
+        })?;
     let n = fam.total_width as usize;
     // The image starts black; the loops below paint white, as apriltag_to_image does.
     let mut cells = vec![BLACK; n * n];
@@ -51,7 +54,12 @@ pub(crate) fn render_code(fam: &FamilyLayout, id: u32) -> Result<TagBitmap, Apri
     let ring_start = (n - ring.min(n)) / 2;
     let ring_end = ring_start + ring.min(n) - 1;
     for i in ring_start..=ring_end {
-        for (x, y) in [(i, ring_start), (i, ring_end), (ring_start, i), (ring_end, i)] {
+        for (x, y) in [
+            (i, ring_start),
+            (i, ring_end),
+            (ring_start, i),
+            (ring_end, i),
+        ] {
             cells[y * n + x] = WHITE;
         }
     }
@@ -85,11 +93,13 @@ impl TagBitmap {
 
     /// The tag as an image, each cell a `px_per_cell`-sided square (quiet ring included).
     pub fn to_gray(&self, px_per_cell: u32) -> Result<GrayImage, AprilTagError> {
-        let side = self.size_cells.checked_mul(px_per_cell).filter(|&s| s > 0).ok_or_else(|| {
-            AprilTagError::InvalidRender {
+        let side = self
+            .size_cells
+            .checked_mul(px_per_cell)
+            .filter(|&s| s > 0)
+            .ok_or_else(|| AprilTagError::InvalidRender {
                 reason: format!("px_per_cell {px_per_cell} gives no usable image"),
-            }
-        })?;
+            })?;
         let mut img = GrayImage::filled(side, side, WHITE)?;
         for y in 0..side {
             for x in 0..side {
@@ -120,7 +130,10 @@ mod tests {
             let n = i.width as usize;
             let mut out = Vec::with_capacity(n * n);
             for y in 0..n {
-                out.extend_from_slice(std::slice::from_raw_parts(i.buf.add(y * i.stride as usize), n));
+                out.extend_from_slice(std::slice::from_raw_parts(
+                    i.buf.add(y * i.stride as usize),
+                    n,
+                ));
             }
             ffi::image_u8_destroy(im);
             (n as u32, out)
@@ -143,7 +156,10 @@ mod tests {
     #[test]
     fn classic_layout_has_white_ring_and_black_border() {
         let t = tag_bitmap(7).unwrap();
-        assert_eq!((t.size_cells, t.border_start_cell, t.width_at_border_cells), (10, 1, 8));
+        assert_eq!(
+            (t.size_cells, t.border_start_cell, t.width_at_border_cells),
+            (10, 1, 8)
+        );
         for i in 0..10 {
             for (x, y) in [(i, 0), (i, 9), (0, i), (9, i)] {
                 assert_eq!(t.cell(x, y), Some(WHITE), "ring ({x},{y})");
@@ -161,7 +177,11 @@ mod tests {
     fn unknown_id_is_a_typed_error() {
         assert!(matches!(
             tag_bitmap(587),
-            Err(crate::AprilTagError::UnknownTagId { id: 587, ncodes: 587, .. })
+            Err(crate::AprilTagError::UnknownTagId {
+                id: 587,
+                ncodes: 587,
+                ..
+            })
         ));
     }
 }

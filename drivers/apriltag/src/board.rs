@@ -34,10 +34,16 @@ impl Board {
     pub fn validate(&self) -> Result<(), AprilTagError> {
         let bad = |reason: String| Err(AprilTagError::InvalidBoard { reason });
         if self.rows == 0 || self.cols == 0 {
-            return bad(format!("{} rows x {} cols has no tags", self.rows, self.cols));
+            return bad(format!(
+                "{} rows x {} cols has no tags",
+                self.rows, self.cols
+            ));
         }
         if !(self.tag_size_m.is_finite() && self.tag_size_m > 0.0) {
-            return bad(format!("tag_size_m = {} must be finite and > 0", self.tag_size_m));
+            return bad(format!(
+                "tag_size_m = {} must be finite and > 0",
+                self.tag_size_m
+            ));
         }
         let min_gap_m = 2.0 * self.cell_size_m()?;
         // A relative tolerance, so a gap of exactly two cells written in decimal passes.
@@ -50,7 +56,10 @@ impl Board {
         let ncodes = tag36h11_ncodes()?;
         let last = u64::from(self.first_id) + u64::from(self.rows) * u64::from(self.cols);
         if last > u64::from(ncodes) {
-            return bad(format!("ids {}..{last} exceed tag36h11's {ncodes} codes", self.first_id));
+            return bad(format!(
+                "ids {}..{last} exceed tag36h11's {ncodes} codes",
+                self.first_id
+            ));
         }
         Ok(())
     }
@@ -100,7 +109,10 @@ impl Board {
     /// The pose of tag `id`'s frame in the board frame (a pure translation).
     pub fn board_from_tag(&self, id: u32) -> Result<Isometry3<f64>, AprilTagError> {
         let c = self.tag_center_m(id)?;
-        Ok(Isometry3::from_parts(Translation3::new(c.x, c.y, c.z), UnitQuaternion::identity()))
+        Ok(Isometry3::from_parts(
+            Translation3::new(c.x, c.y, c.z),
+            UnitQuaternion::identity(),
+        ))
     }
 
     /// The four outer corners of tag `id`'s black square in the board frame, metres,
@@ -120,4 +132,4 @@ impl Board {
 }
 
 /// Corner directions in the tag frame, in libapriltag's detection order.
-const TAG_CORNER_SIGNS: [[f64; 2]; 4] = [[-1.0, 1.0], [1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]];
+const TAG_CORNER_SIGNS: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];

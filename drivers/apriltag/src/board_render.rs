@@ -22,7 +22,11 @@ impl RenderScale {
     /// A scale where every cell is exactly `px_per_cell` pixels and the margin is
     /// `margin_cells` cells: edges fall on pixel boundaries wherever the spacing is a
     /// whole number of cells.
-    pub fn per_cell(board: &Board, px_per_cell: u32, margin_cells: u32) -> Result<Self, AprilTagError> {
+    pub fn per_cell(
+        board: &Board,
+        px_per_cell: u32,
+        margin_cells: u32,
+    ) -> Result<Self, AprilTagError> {
         let cell_m = board.cell_size_m()?;
         Ok(Self {
             px_per_m: f64::from(px_per_cell) / cell_m,
@@ -43,24 +47,36 @@ impl Board {
         let cell_m = self.cell_size_m()?;
         let bad = |reason: String| Err(AprilTagError::InvalidRender { reason });
         if !(scale.px_per_m.is_finite() && scale.px_per_m > 0.0) {
-            return bad(format!("px_per_m = {} must be finite and > 0", scale.px_per_m));
+            return bad(format!(
+                "px_per_m = {} must be finite and > 0",
+                scale.px_per_m
+            ));
         }
         if !(scale.margin_m.is_finite() && scale.margin_m >= cell_m * (1.0 - 1e-9)) {
-            return bad(format!("margin_m = {} must be >= one cell ({cell_m} m)", scale.margin_m));
+            return bad(format!(
+                "margin_m = {} must be >= one cell ({cell_m} m)",
+                scale.margin_m
+            ));
         }
         let [w_m, h_m] = self.extent_m();
         let side_px = |len_m: f64| ((len_m + 2.0 * scale.margin_m) * scale.px_per_m).round();
         let (w, h) = (side_px(w_m), side_px(h_m));
         if !(w >= 1.0 && h >= 1.0 && w * h <= MAX_RENDER_PIXELS as f64) {
-            return bad(format!("a {w}x{h} px render is empty or larger than {MAX_RENDER_PIXELS} px"));
+            return bad(format!(
+                "a {w}x{h} px render is empty or larger than {MAX_RENDER_PIXELS} px"
+            ));
         }
         let (w, h) = (w as u32, h as u32);
         let tags: Vec<TagBitmap> = self.tag_ids().map(tag_bitmap).collect::<Result<_, _>>()?;
 
         let mut img = GrayImage::filled(w, h, WHITE)?;
         // Each axis separately: which tag column/row and which cell a pixel centre is in.
-        let cols: Vec<Option<(u32, u32)>> = (0..w).map(|i| self.locate(i, scale, self.cols, cell_m)).collect();
-        let rows: Vec<Option<(u32, u32)>> = (0..h).map(|j| self.locate(j, scale, self.rows, cell_m)).collect();
+        let cols: Vec<Option<(u32, u32)>> = (0..w)
+            .map(|i| self.locate(i, scale, self.cols, cell_m))
+            .collect();
+        let rows: Vec<Option<(u32, u32)>> = (0..h)
+            .map(|j| self.locate(j, scale, self.rows, cell_m))
+            .collect();
         for (j, row) in rows.iter().enumerate() {
             let Some((tag_row, cy)) = *row else { continue };
             for (i, col) in cols.iter().enumerate() {

@@ -149,7 +149,8 @@ impl Detector {
         let mut image = ImageU8::from_gray(gray)?;
         // SAFETY: the detector is live and used by this thread only (&mut self); `image`
         // describes a buffer of `stride * height` bytes that outlives the call.
-        let list = unsafe { ffi::apriltag_detector_detect(self.raw.0.as_ptr(), image.as_mut_ptr()) };
+        let list =
+            unsafe { ffi::apriltag_detector_detect(self.raw.0.as_ptr(), image.as_mut_ptr()) };
         // Takes ownership at once, so the list is destroyed on every path below.
         let list = DetectionList::new(list)?;
         let detections: Result<Vec<_>, _> = list.iter()?.map(copy_detection).collect();

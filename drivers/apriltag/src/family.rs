@@ -19,7 +19,9 @@ impl Tag36h11 {
         let raw = unsafe { ffi::tag36h11_create() };
         NonNull::new(raw)
             .map(|ptr| Self { ptr })
-            .ok_or(AprilTagError::Alloc { what: "tag36h11 family" })
+            .ok_or(AprilTagError::Alloc {
+                what: "tag36h11 family",
+            })
     }
 
     pub(crate) fn as_ptr(&self) -> *mut ffi::apriltag_family_t {
@@ -61,7 +63,8 @@ impl FamilyLayout {
         // SAFETY: `fam` owns a live family; we only read plain fields.
         let f = unsafe { &*fam.as_ptr() };
         let bad = |what| AprilTagError::Malformed { what };
-        let width_at_border = u32::try_from(f.width_at_border).map_err(|_| bad("width_at_border"))?;
+        let width_at_border =
+            u32::try_from(f.width_at_border).map_err(|_| bad("width_at_border"))?;
         let total_width = u32::try_from(f.total_width).map_err(|_| bad("total_width"))?;
         if f.nbits == 0 || f.nbits > 64 || f.ncodes == 0 {
             return Err(bad("nbits/ncodes"));
@@ -85,7 +88,11 @@ impl FamilyLayout {
         };
         // Bits may lie in the border for some families, but never outside the image.
         let border_start = (total_width - width_at_border) / 2;
-        if bit_x.iter().chain(&bit_y).any(|&b| b + border_start >= total_width) {
+        if bit_x
+            .iter()
+            .chain(&bit_y)
+            .any(|&b| b + border_start >= total_width)
+        {
             return Err(bad("bit coordinates"));
         }
         Ok(Self {
@@ -133,7 +140,11 @@ mod tests {
         let layout = FamilyLayout::read(&fam).unwrap();
         assert_eq!(layout.codes.len(), 587);
         // tag36h11's data bits fill the 6x6 interior of the 8x8 black square.
-        assert!(layout.bit_x.iter().chain(&layout.bit_y).all(|&b| (1..=6).contains(&b)));
+        assert!(layout
+            .bit_x
+            .iter()
+            .chain(&layout.bit_y)
+            .all(|&b| (1..=6).contains(&b)));
     }
 
     /// Reads the detector's defaults through the generated struct: a layout mismatch

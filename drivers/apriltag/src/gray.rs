@@ -6,9 +6,12 @@ use crate::error::AprilTagError;
 ///
 /// Pixel convention used throughout the crate: pixel `(x, y)` covers the square
 /// `[x, x+1) × [y, y+1)`, so its centre is at `(x + 0.5, y + 0.5)`, and a corner
-/// between pixels has integer coordinates. libapriltag reports detections in the same
-/// convention (checked by the board tests: a rendered tag edge on a pixel boundary is
-/// detected at an integer coordinate).
+/// between pixels has integer coordinates. libapriltag 3.3.0 reports detections in this
+/// convention up to a small measured bias: on exact renders, corner coordinates come
+/// out 0.01 to 0.17 px too small (mostly 0.125) in both x and y, with `quad_decimate = 1`
+/// or with decimation and `refine_edges`; about 0.5 px too small with decimation and
+/// `refine_edges` off. The crate does
+/// not correct it; `tests/integration/board_detect.rs` pins the number.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct GrayImage {
     pub width: u32,

@@ -27,7 +27,9 @@ impl ImageU8 {
         let height = gray.height as usize;
         let stride = width.div_ceil(STRIDE_ALIGN) * STRIDE_ALIGN;
         // libapriltag computes `y * stride + x` in C int: everything must fit in i32.
-        let total = stride.checked_mul(height).filter(|&t| t <= i32::MAX as usize);
+        let total = stride
+            .checked_mul(height)
+            .filter(|&t| t <= i32::MAX as usize);
         let (Some(total), Ok(w), Ok(h), Ok(s)) = (
             total,
             i32::try_from(width),
@@ -37,7 +39,10 @@ impl ImageU8 {
             return Err(too_large);
         };
         let mut buf = vec![0u8; total];
-        for (dst, src) in buf.chunks_exact_mut(stride).zip(gray.pixels.chunks_exact(width)) {
+        for (dst, src) in buf
+            .chunks_exact_mut(stride)
+            .zip(gray.pixels.chunks_exact(width))
+        {
             dst[..width].copy_from_slice(src);
         }
         let header = ffi::image_u8_t {

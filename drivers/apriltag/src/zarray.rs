@@ -11,13 +11,15 @@ pub(crate) struct DetectionList(NonNull<ffi::zarray_t>);
 
 impl DetectionList {
     pub(crate) fn new(raw: *mut ffi::zarray_t) -> Result<Self, AprilTagError> {
-        NonNull::new(raw)
-            .map(Self)
-            .ok_or(AprilTagError::Alloc { what: "detection list" })
+        NonNull::new(raw).map(Self).ok_or(AprilTagError::Alloc {
+            what: "detection list",
+        })
     }
 
     /// Borrows each detection in turn; they stay valid while `self` lives.
-    pub(crate) fn iter(&self) -> Result<impl Iterator<Item = &ffi::apriltag_detection>, AprilTagError> {
+    pub(crate) fn iter(
+        &self,
+    ) -> Result<impl Iterator<Item = &ffi::apriltag_detection>, AprilTagError> {
         // SAFETY: `self` owns a live zarray; reading its header fields is fine.
         let za = unsafe { self.0.as_ref() };
         let bad = |what| AprilTagError::Malformed { what };

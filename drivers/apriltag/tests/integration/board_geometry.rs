@@ -18,14 +18,20 @@ fn tag_positions_and_corners_are_row_major_in_metres() {
     let corners = b.tag_corners_m(5).unwrap();
     let want = [[0.05, 0.09], [0.09, 0.09], [0.09, 0.05], [0.05, 0.05]];
     for (c, w) in corners.iter().zip(want) {
-        assert!(close(c.x, w[0]) && close(c.y, w[1]) && c.z == 0.0, "{c:?} vs {w:?}");
+        assert!(
+            close(c.x, w[0]) && close(c.y, w[1]) && c.z == 0.0,
+            "{c:?} vs {w:?}"
+        );
     }
     let pose = b.board_from_tag(5).unwrap();
     assert!(close(pose.translation.x, 0.07) && close(pose.translation.y, 0.07));
     assert!(pose.rotation.angle() == 0.0);
     let [w, h] = b.extent_m();
     assert!(close(w, 0.19) && close(h, 0.14));
-    assert!(matches!(b.tag_corners_m(12), Err(AprilTagError::InvalidBoard { .. })));
+    assert!(matches!(
+        b.tag_corners_m(12),
+        Err(AprilTagError::InvalidBoard { .. })
+    ));
 }
 
 #[test]
@@ -33,16 +39,34 @@ fn invalid_boards_are_refused() {
     let ok = board_3x4();
     assert!(ok.validate().is_ok());
     let bad = [
-        Board { rows: 0, ..ok.clone() },
-        Board { tag_size_m: 0.0, ..ok.clone() },
-        Board { tag_size_m: f64::NAN, ..ok.clone() },
+        Board {
+            rows: 0,
+            ..ok.clone()
+        },
+        Board {
+            tag_size_m: 0.0,
+            ..ok.clone()
+        },
+        Board {
+            tag_size_m: f64::NAN,
+            ..ok.clone()
+        },
         // One cell of gap would cover half of each neighbour's white ring.
-        Board { tag_spacing_m: 0.005, ..ok.clone() },
+        Board {
+            tag_spacing_m: 0.005,
+            ..ok.clone()
+        },
         // 12 ids from 580 run past tag36h11's 587 codes.
-        Board { first_id: 580, ..ok.clone() },
+        Board {
+            first_id: 580,
+            ..ok.clone()
+        },
     ];
     for b in bad {
-        assert!(matches!(b.validate(), Err(AprilTagError::InvalidBoard { .. })), "{b:?}");
+        assert!(
+            matches!(b.validate(), Err(AprilTagError::InvalidBoard { .. })),
+            "{b:?}"
+        );
     }
 }
 
@@ -67,10 +91,28 @@ fn render_has_exact_size_and_cells_where_the_geometry_says() {
 #[test]
 fn bad_render_settings_are_typed_errors() {
     let b = board_3x4();
-    let thin_margin = RenderScale { px_per_m: 1000.0, margin_m: 0.001 };
-    assert!(matches!(b.render(&thin_margin), Err(AprilTagError::InvalidRender { .. })));
-    let zero = RenderScale { px_per_m: 0.0, margin_m: 0.01 };
-    assert!(matches!(b.render(&zero), Err(AprilTagError::InvalidRender { .. })));
-    let huge = RenderScale { px_per_m: 1e9, margin_m: 0.01 };
-    assert!(matches!(b.render(&huge), Err(AprilTagError::InvalidRender { .. })));
+    let thin_margin = RenderScale {
+        px_per_m: 1000.0,
+        margin_m: 0.001,
+    };
+    assert!(matches!(
+        b.render(&thin_margin),
+        Err(AprilTagError::InvalidRender { .. })
+    ));
+    let zero = RenderScale {
+        px_per_m: 0.0,
+        margin_m: 0.01,
+    };
+    assert!(matches!(
+        b.render(&zero),
+        Err(AprilTagError::InvalidRender { .. })
+    ));
+    let huge = RenderScale {
+        px_per_m: 1e9,
+        margin_m: 0.01,
+    };
+    assert!(matches!(
+        b.render(&huge),
+        Err(AprilTagError::InvalidRender { .. })
+    ));
 }

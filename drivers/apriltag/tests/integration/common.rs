@@ -27,17 +27,24 @@ pub fn scale_nearest(img: &GrayImage, factor: f64) -> GrayImage {
             pixels.push(img.get(src(x, img.width), src(y, img.height)).unwrap());
         }
     }
-    GrayImage { width: w, height: h, pixels }
+    GrayImage {
+        width: w,
+        height: h,
+        pixels,
+    }
 }
 
 /// Separable [1 2 1] / 4 blur with clamped edges: symmetric, so edges stay in place.
 pub fn blur_121(img: &GrayImage) -> GrayImage {
     let (w, h) = (img.width as i64, img.height as i64);
-    let at = |p: &[u8], x: i64, y: i64| u32::from(p[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize]);
+    let at = |p: &[u8], x: i64, y: i64| {
+        u32::from(p[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize])
+    };
     let mut tmp = img.pixels.clone();
     for y in 0..h {
         for x in 0..w {
-            let s = at(&img.pixels, x - 1, y) + 2 * at(&img.pixels, x, y) + at(&img.pixels, x + 1, y);
+            let s =
+                at(&img.pixels, x - 1, y) + 2 * at(&img.pixels, x, y) + at(&img.pixels, x + 1, y);
             tmp[(y * w + x) as usize] = ((s + 2) / 4) as u8;
         }
     }
@@ -48,7 +55,11 @@ pub fn blur_121(img: &GrayImage) -> GrayImage {
             out[(y * w + x) as usize] = ((s + 2) / 4) as u8;
         }
     }
-    GrayImage { width: img.width, height: img.height, pixels: out }
+    GrayImage {
+        width: img.width,
+        height: img.height,
+        pixels: out,
+    }
 }
 
 pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
