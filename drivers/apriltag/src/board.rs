@@ -132,4 +132,4 @@ impl Board {
 }
 
 /// Corner directions in the tag frame, in libapriltag's detection order.
-const TAG_CORNER_SIGNS: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+const TAG_CORNER_SIGNS: [[f64; 2]; 4] = [[-1.0, 1.0], [1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]];
