@@ -16,12 +16,14 @@ use crate::records::{
 use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
-use vilcap_api::{Clock, PanTiltPosition, VirtualClock, WallClock};
-use vilcap_scene::rig::{CameraDriver, PanTiltDriver, ProjectorDriver, RigFile};
+use vilcap_api::{Clock, PanTiltPosition, VirtualClock, WallClock, WireLog};
+use vilcap_scene::rig::RigFile;
 use vilcap_scene::{ContentHash, LoadedRig};
 use vilcap_sim::{build_sim_rig, SimHandles};
 
 pub const RIG_COPY: &str = "rig.toml";
+/// Device traffic of a capture, appended by every session.
+pub const WIRE_LOG: &str = "wire.log";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -112,9 +114,8 @@ struct Devices {
 }
 
 /// The devices a rig names. A dry run simulates every one on a virtual clock; a real
-/// capture needs a driver for each (only the plain simulators are in this build: the
-/// serial, camera and window drivers arrive with their issues).
-fn devices_for(rig: &RigFile, dry_run: bool, seed: u64, initial: PanTiltPosition) -> Result<Devices, RunError> {
+/// capture builds each from its driver (`real_devices`) on the wall clock.
+fn devices_for(rig: &RigFile, dry_run: bool, seed: u64, initial: PanTiltPosition, wire_log: Option<&Path>) -> Result<Devices, RunError> {
     if dry_run {
         let vc = VirtualClock::new();
         let clock: Arc<dyn Clock> = Arc::new(vc.clone());
@@ -126,31 +127,19 @@ fn devices_for(rig: &RigFile, dry_run: bool, seed: u64, initial: PanTiltPosition
             virtual_clock: Some(vc),
         });
     }
-    let mut missing = Vec::new();
-    if rig.pan_tilt.driver != PanTiltDriver::Sim {
-        missing.push(format!("pan_tilt driver {:?}", rig.pan_tilt.driver));
-    }
-    if rig.projector.driver != ProjectorDriver::Sim {
-        missing.push(format!("projector driver {:?}", rig.projector.driver));
-    }
-    for c in &rig.cameras {
-        if c.driver != CameraDriver::Sim {
-            missing.push(format!("camera {} driver {:?}", c.name, c.driver));
-        }
-    }
-    if !missing.is_empty() {
-        return Err(RunError::Rig(format!(
-            "rig {}: no driver in this build for {} (use `vilcap dry-run` to simulate it)",
-            rig.name,
-            missing.join(", ")
-        )));
-    }
-    // A capture on the plain simulated rig runs on the wall clock, as a real one would.
+    // A capture runs on the wall clock, with every device's traffic in the run's wire log.
     let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
-    let sim = build_sim_rig(rig, seed, initial, clock.clone());
+    let wire = match wire_log {
+        Some(path) => {
+            let file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| RecordsError::io(path, "open wire log", e))?;
+            WireLog::to_writer(Box::new(file))
+        }
+        None => WireLog::disabled(),
+    };
+    let d = crate::real_devices::build(rig, seed, initial, clock.clone(), wire).map_err(|e| RunError::Rig(format!("rig {}: {e}", rig.name)))?;
     Ok(Devices {
-        set: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
-        sim: Some(sim.handles),
+        set: DeviceSet { pan_tilt: d.pan_tilt, projector: d.projector, cameras: d.cameras },
+        sim: d.sim,
         clock,
         virtual_clock: None,
     })
@@ -178,7 +167,7 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
         Some(state) => state.pan_tilt,
         None => park_position(&rig.rig),
     };
-    let devices = devices_for(&rig.rig, dry_run, plan.seed, initial)?;
+    let devices = devices_for(&rig.rig, dry_run, plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
     let name = run.name.clone();
     let (setup, sim, clock) = setup(run.clone(), plan.clone(), rig.rig.clone(), devices, dry_run, opts);
     let started = clock.now();
@@ -287,7 +276,7 @@ pub fn make_rig_safe(run: &RunDir) -> Result<(), RunError> {
     let replayed = replay(run)?;
     let rig = run_rig(run, &replayed.plan)?;
     let dry_run = is_dry_run(run)?;
-    let d = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress))?;
+    let d = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress), Some(&run.abs(WIRE_LOG)))?;
     let active = crate::engine::devices::bring_up(d.set, &d.clock).map_err(|e| RunError::Rig(e.to_string()))?;
     crate::engine::devices::cleanup(
         active,
@@ -325,7 +314,7 @@ pub fn resume_run(run: &RunDir, opts: RunOptions) -> Result<RunResult, RunError>
     }
     let rig = run_rig(run, &replayed.plan)?;
     let dry_run = is_dry_run(run)?;
-    let devices = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress))?;
+    let devices = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress), Some(&run.abs(WIRE_LOG)))?;
     let (setup, sim, clock) = setup(run.clone(), replayed.plan.clone(), rig, devices, dry_run, opts);
     let started = clock.now();
     let outcome = if replayed.started {

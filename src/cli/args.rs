@@ -57,6 +57,8 @@ pub enum Command {
     Devices(DevicesArgs),
     /// Print the figures every issue asks for, each measured now.
     Bench(BenchArgs),
+    /// Run a device simulator on its own, on wall time (for trying a driver or another program against it).
+    Sim(SimArgs),
 }
 
 #[derive(Debug, Args)]
@@ -146,4 +148,33 @@ pub struct BenchArgs {
     /// Only the timing figures.
     #[arg(long)]
     pub timing: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    #[command(subcommand)]
+    pub device: SimDevice,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SimDevice {
+    /// A pan/tilt protocol simulator on a pseudo-terminal: prints its path, serves until stopped (wall clock).
+    PanTilt(SimPanTiltArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PanTiltProtocol {
+    /// FLIR / Directed Perception PTU ASCII protocol (a D46 by default).
+    Flir,
+    /// ROBOTIS Dynamixel Protocol 2.0, two X-series servos (IDs 1 and 2).
+    Dynamixel,
+}
+
+#[derive(Debug, Args)]
+pub struct SimPanTiltArgs {
+    #[arg(long, value_enum)]
+    pub protocol: PanTiltProtocol,
+    /// Baud rate the simulated unit talks at (9600 for FLIR, 57600 for Dynamixel by default).
+    #[arg(long)]
+    pub baud: Option<u32>,
 }

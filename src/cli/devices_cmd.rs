@@ -2,12 +2,12 @@
 
 use crate::cli::args::{DevicesArgs, Global};
 use anyhow::Result;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::sync::Arc;
 use vilcap::embedded::{SIM_CALIBRATION, SIM_RIG, SIM_RIG_NAME};
-use vilcap_api::{Clock, Lifecycle, PanTiltPosition, Unconfigured, WallClock};
-use vilcap_scene::rig::{CameraDriver, PanTiltDriver, ProjectorDriver};
+use vilcap_api::{Clock, Lifecycle, PanTiltPosition, Unconfigured, WallClock, WireLog};
+use vilcap_scene::rig::CameraDriver;
 use vilcap_scene::LoadedRig;
 
 fn load(args: &DevicesArgs, global: &Global) -> Result<LoadedRig> {
@@ -18,24 +18,10 @@ fn load(args: &DevicesArgs, global: &Global) -> Result<LoadedRig> {
     })
 }
 
-/// Whether a serial port can be opened for reading and writing, with the reason named.
-fn probe_serial(port: &str) -> Result<String, String> {
-    let path = PathBuf::from(port);
-    if !path.exists() {
-        return Err(format!("{port} does not exist (is the unit plugged in? list /dev/serial/by-id/)"));
-    }
-    match std::fs::OpenOptions::new().read(true).write(true).open(&path) {
-        Ok(_) => Ok(format!("{port} opens; the protocol driver arrives with the pan/tilt driver issue")),
-        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied => Err(format!(
-            "{port}: permission denied: add this user to the group owning it (usually `dialout`: sudo usermod -aG dialout $USER, then log in again)"
-        )),
-        Err(e) => Err(format!("{port}: {e}")),
-    }
-}
-
 fn answers<D: Lifecycle>(device: D) -> Result<String, String> {
-    let info = device.info();
     let inactive = Unconfigured::new(device).configure().map_err(|f| f.error.to_string())?;
+    // What a unit is, it says once the link is up.
+    let info = inactive.info();
     inactive.finalize().map_err(|f| f.error.to_string())?;
     Ok(format!("answers: {} (serial {}, firmware {})", info.model, info.serial, info.firmware))
 }
@@ -44,23 +30,26 @@ pub fn run(args: &DevicesArgs, global: &Global) -> Result<ExitCode> {
     let rig = load(args, global)?;
     println!("rig {} ({}), calibration {}", rig.rig.name, rig.source, rig.rig.calibration_sha256);
     let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
-    let sim = vilcap_sim::build_sim_rig(&rig.rig, 0, PanTiltPosition { pan_rad: 0.0, tilt_rad: 0.0 }, clock);
+    let sim = vilcap_sim::build_sim_rig(&rig.rig, 0, PanTiltPosition { pan_rad: 0.0, tilt_rad: 0.0 }, clock.clone());
     let mut rows: Vec<(String, String, Result<String, String>)> = Vec::new();
     let pt = &rig.rig.pan_tilt;
+    let wire = WireLog::disabled();
     rows.push((
         "pan_tilt".into(),
         format!("{:?}", pt.driver),
-        match pt.driver {
-            PanTiltDriver::Sim => answers(sim.pan_tilt),
-            _ => probe_serial(pt.port.as_deref().unwrap_or("")),
+        match vilcap::real_devices::pan_tilt(&rig.rig, &clock, &wire) {
+            Ok(Some(device)) => answers(device),
+            Ok(None) => answers(sim.pan_tilt),
+            Err(e) => Err(e.to_string()),
         },
     ));
     rows.push((
         "projector".into(),
         format!("{:?}", rig.rig.projector.driver),
-        match rig.rig.projector.driver {
-            ProjectorDriver::Sim => answers(sim.projector),
-            d => Err(format!("no {d:?} projector driver in this build yet")),
+        match vilcap::real_devices::projector(&rig.rig, &clock) {
+            Ok(Some(device)) => answers(device),
+            Ok(None) => answers(sim.projector),
+            Err(e) => Err(e.to_string()),
         },
     ));
     for (spec, cam) in rig.rig.cameras.iter().zip(sim.cameras) {

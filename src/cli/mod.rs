@@ -10,3 +10,4 @@ pub mod logging;
 pub mod plan_cmd;
 pub mod report;
 pub mod run_cmd;
+pub mod sim_cmd;

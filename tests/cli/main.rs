@@ -5,3 +5,4 @@ mod support;
 mod control;
 mod crash;
 mod errors;
+mod real_rig;

@@ -11,12 +11,17 @@ pub fn calibration_root() -> &'static str {
 /// `vilcap --quiet --runs-root R --calibration-root <repo>/calibration ARGS`, with no
 /// terminal on stdin (so a paused run exits) and its output captured.
 pub fn vilcap_cmd(runs_root: &Path, args: &[&str]) -> Command {
+    vilcap_cmd_in(runs_root, Path::new(calibration_root()), args)
+}
+
+/// The same against another calibration root (a rig written by the test).
+pub fn vilcap_cmd_in(runs_root: &Path, calibration_root: &Path, args: &[&str]) -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vilcap"));
     cmd.arg("--quiet")
         .arg("--runs-root")
         .arg(runs_root)
         .arg("--calibration-root")
-        .arg(calibration_root())
+        .arg(calibration_root)
         .args(args)
         .env_remove("VILCAP_CRASH_AT")
         .env_remove("VILCAP_FREE_BYTES")

@@ -69,6 +69,11 @@ pub struct PanTiltSpec {
     pub port: Option<String>,
     #[serde(default)]
     pub baud: Option<u32>,
+    /// Servo IDs on a Dynamixel bus (default 1 and 2).
+    #[serde(default)]
+    pub pan_id: Option<u8>,
+    #[serde(default)]
+    pub tilt_id: Option<u8>,
     pub pan_min_deg: f64,
     pub pan_max_deg: f64,
     pub tilt_min_deg: f64,

@@ -1,0 +1,131 @@
+//! Captures on rigs whose pan/tilt is a real protocol driver talking to its simulator
+//! over a pseudo-terminal (FLIR PTU, Dynamixel), with the headless projector: the
+//! binary runs the real drivers, and the run folder keeps the device traffic.
+
+use crate::support::{only_run, vilcap_cmd_in};
+use std::path::Path;
+use std::sync::Arc;
+use vilcap_api::{Clock, WallClock};
+use vilcap_scene::ContentHash;
+
+const SEQUENCE: &str = r#"format_version = 1
+name = "real-rig"
+rig = "bench"
+seed = 4
+settle_secs = 0.05
+speed_deg_per_sec = 20.0
+accel_deg_per_sec2 = 80.0
+
+[[patterns]]
+name = "white"
+drive = [1.0, 1.0, 1.0]
+exposure_secs = 0.01
+weight = 1.0
+
+[[segments]]
+kind = "views"
+views_deg = [[-6.0, 0.0], [6.0, 3.0]]
+"#;
+
+/// A rig folder `<root>/bench/` with a calibration file and a rig file naming it.
+fn write_rig(root: &Path, pan_tilt_table: &str, projector_driver: &str) {
+    let dir = root.join("bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let calibration = b"format_version = 1\nrig = \"bench\"\n";
+    std::fs::write(dir.join("calibration.toml"), calibration).unwrap();
+    let rig = format!(
+        r#"format_version = 1
+name = "bench"
+calibration_file = "calibration.toml"
+calibration_sha256 = "{}"
+
+[pan_tilt]
+{pan_tilt_table}
+backlash_approach_deg = 1.0
+torque_after_run = "hold"
+park_pan_deg = 0.0
+park_tilt_deg = 0.0
+
+[projector]
+driver = "{projector_driver}"
+width_px = 64
+height_px = 48
+refresh_hz = 60.0
+latency_frames = 1
+
+[[cameras]]
+name = "cam0"
+driver = "sim"
+width_px = 32
+height_px = 24
+bit_depth = 12
+pedestal_counts = 64.0
+exposure_min_secs = 0.0001
+exposure_max_secs = 1.0
+gain_min_db = 0.0
+gain_max_db = 12.0
+pixel_formats = ["mono16"]
+readout_secs = 0.005
+position_m = [0.0, -1.0, 0.3]
+forward = [0.0, 1.0, -0.3]
+"#,
+        ContentHash::of(calibration)
+    );
+    std::fs::write(dir.join("rig.toml"), rig).unwrap();
+}
+
+fn capture(root: &Path) -> std::path::PathBuf {
+    let seq = root.join("real-rig.toml");
+    std::fs::write(&seq, SEQUENCE).unwrap();
+    let runs = root.join("runs");
+    let out = vilcap_cmd_in(&runs, root, &["capture", seq.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "capture: {}", String::from_utf8_lossy(&out.stderr));
+    let run = only_run(&runs);
+    let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap();
+    assert!(journal.lines().last().unwrap().contains("\"exit_status\":\"done\""), "{journal}");
+    run
+}
+
+#[test]
+fn a_capture_drives_the_flir_simulator_through_the_real_driver_and_logs_the_wire() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
+    let sim = vilcap_ptu_flir::spawn(vilcap_ptu_flir::SimConfig { homing_secs: 0.2, ..Default::default() }, clock).unwrap();
+    write_rig(
+        tmp.path(),
+        &format!(
+            "driver = \"flir-ptu\"\nport = \"{}\"\nbaud = 9600\npan_min_deg = -150.0\npan_max_deg = 150.0\ntilt_min_deg = -45.0\ntilt_max_deg = 30.0\nmax_speed_deg_per_sec = 30.0\nmax_accel_deg_per_sec2 = 100.0",
+            sim.slave_path()
+        ),
+        "headless",
+    );
+    let out = vilcap_cmd_in(&tmp.path().join("runs"), tmp.path(), &["devices", "--rig", "bench"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "devices: {}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let run = capture(tmp.path());
+    let wire = std::fs::read_to_string(run.join("wire.log")).unwrap();
+    assert!(wire.contains(" > ") && wire.contains(" < "), "both directions are logged");
+    assert!(wire.contains("|PP"), "position commands are on the wire: {}", &wire[..wire.len().min(400)]);
+    let state = sim.state();
+    assert_eq!((state.pan_pos, state.tilt_pos), (0, 0), "parked at the end: {state:?}");
+}
+
+#[test]
+fn a_capture_drives_the_dynamixel_simulator_through_the_real_driver() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
+    let sim = vilcap_dynamixel::spawn(vilcap_dynamixel::SimConfig::default(), clock).unwrap();
+    write_rig(
+        tmp.path(),
+        &format!(
+            "driver = \"dynamixel\"\nport = \"{}\"\nbaud = 57600\npan_min_deg = -80.0\npan_max_deg = 80.0\ntilt_min_deg = -45.0\ntilt_max_deg = 30.0\nmax_speed_deg_per_sec = 60.0\nmax_accel_deg_per_sec2 = 120.0",
+            sim.slave_path()
+        ),
+        "sim",
+    );
+    let run = capture(tmp.path());
+    let wire = std::fs::read_to_string(run.join("wire.log")).unwrap();
+    assert!(wire.contains("FF FF FD 00"), "Protocol 2.0 packets are on the wire");
+    assert!((sim.present_position(1).unwrap() - 2048).abs() <= 2, "pan parked at zero");
+}
