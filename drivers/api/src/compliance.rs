@@ -5,6 +5,7 @@
 use crate::clock::Clock;
 use crate::lifecycle::Unconfigured;
 use crate::pan_tilt::{MotionStatus, MoveCommand, PanTilt, PanTiltPosition};
+use crate::projector::ProjectorRead;
 use std::sync::Arc;
 
 pub struct PanTiltSuite {
@@ -119,6 +120,62 @@ impl PanTiltSuite {
         }
         pt.set_torque(true).map_err(|e| format!("torque on: {e}"))?;
         let inactive = pt.deactivate().map_err(|f| format!("deactivate: {}", f.error))?;
+        inactive.finalize().map_err(|f| format!("finalize: {}", f.error))?;
+        Ok(())
+    }
+}
+
+pub struct ProjectorSuite {
+    pub clock: Arc<dyn Clock>,
+}
+
+impl ProjectorSuite {
+    /// Run every check on a fresh, unconfigured projector; the first failure is returned.
+    pub fn run(&self, device: Box<dyn crate::projector::Projector>) -> Result<(), String> {
+        use crate::projector::{FrameContent, ProjectorFrame};
+        let inactive = Unconfigured::new(device).configure().map_err(|f| format!("configure: {}", f.error))?;
+        let (width, height) = inactive.resolution();
+        if width == 0 || height == 0 || !(inactive.refresh_hz() > 0.0) {
+            return Err(format!("resolution {width}x{height} at {} Hz", inactive.refresh_hz()));
+        }
+        let mut p = inactive.activate().map_err(|f| format!("activate: {}", f.error))?;
+        let frame = |code: u64, v: f32| ProjectorFrame { frame_code: code, width, height, content: FrameContent::Uniform([v, v * 0.5, v * 0.25]) };
+        let before = self.clock.now();
+        let first = p.show(&frame(7, 1.0)).map_err(|e| format!("show: {e}"))?;
+        if first.frame_code != Some(7) {
+            return Err(format!("presented {:?}, not frame code 7", first.frame_code));
+        }
+        if first.presented_at < before {
+            return Err("presented before it was shown".into());
+        }
+        if p.last_presentation() != Some(first) {
+            return Err("last_presentation does not report the frame just shown".into());
+        }
+        if p.is_blank() {
+            return Err("a lit frame reads as blank".into());
+        }
+        let second = p.show(&frame(8, 0.5)).map_err(|e| format!("second show: {e}"))?;
+        if second.frame_code != Some(8) || second.presented_at < first.presented_at {
+            return Err(format!("second presentation {second:?} after {first:?}"));
+        }
+        let wrong = ProjectorFrame { width: width + 1, ..frame(9, 1.0) };
+        match p.show(&wrong) {
+            Err(e) if e.cause() == "unsupported" || e.cause() == "limit" => {}
+            Err(e) => return Err(format!("a frame of the wrong size failed as {} ({e})", e.cause())),
+            Ok(_) => return Err("a frame of the wrong size was shown".into()),
+        }
+        if p.last_presentation().map(|x| x.frame_code) != Some(Some(8)) {
+            return Err("a refused frame changed what is shown".into());
+        }
+        let blank = p.blank().map_err(|e| format!("blank: {e}"))?;
+        if blank.frame_code.is_some() || !p.is_blank() {
+            return Err(format!("blank presented {:?}, is_blank {}", blank.frame_code, p.is_blank()));
+        }
+        p.show(&frame(10, 1.0)).map_err(|e| format!("show after blank: {e}"))?;
+        let inactive = p.deactivate().map_err(|f| format!("deactivate: {}", f.error))?;
+        if !inactive.is_blank() {
+            return Err("an inactive projector still emits light".into());
+        }
         inactive.finalize().map_err(|f| format!("finalize: {}", f.error))?;
         Ok(())
     }

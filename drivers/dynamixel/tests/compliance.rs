@@ -179,3 +179,19 @@ fn motion_follows_the_injected_clock_not_the_wall() {
     let p = d.position().expect("position");
     assert!((p.pan_rad - 1.0).abs() <= TOLERANCE_RAD && (p.tilt_rad + 0.5).abs() <= TOLERANCE_RAD, "{p:?}");
 }
+
+/// The same suite on a real pair of servos, when `VILCAP_HW_DYNAMIXEL_PORT` names the
+/// bus (`VILCAP_HW_DYNAMIXEL_BAUD`, 57600 by default; IDs 1 and 2). The unit moves.
+#[test]
+fn the_driver_passes_the_compliance_suite_on_real_hardware_when_a_port_is_named() {
+    let Ok(port) = std::env::var("VILCAP_HW_DYNAMIXEL_PORT") else {
+        eprintln!("real-hardware compliance not run: VILCAP_HW_DYNAMIXEL_PORT is not set");
+        return;
+    };
+    let baud = std::env::var("VILCAP_HW_DYNAMIXEL_BAUD").ok().and_then(|b| b.parse().ok()).unwrap_or(57600);
+    let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
+    let link = open_serial("pan_tilt", &port, baud).unwrap();
+    let driver = DynamixelPanTilt::new(DynamixelConfig::new("pan_tilt", 1, 2), Box::new(link));
+    let step = std::f64::consts::TAU / POSITIONS_PER_TURN as f64;
+    PanTiltSuite { clock, tolerance_rad: 3.0 * step, move_bound_secs: 120.0 }.run(Box::new(driver)).unwrap();
+}

@@ -149,3 +149,17 @@ impl Projector for SimProjector {
         self.present(None, [0.0; 3])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vilcap_api::compliance::ProjectorSuite;
+    use vilcap_api::VirtualClock;
+
+    #[test]
+    fn the_plain_simulator_passes_the_projector_compliance_suite() {
+        let clock: Arc<dyn Clock> = Arc::new(VirtualClock::new());
+        let p = SimProjector::new("projector", 64, 48, 60.0, 2, clock.clone());
+        ProjectorSuite { clock }.run(Box::new(p)).unwrap();
+    }
+}

@@ -4,6 +4,7 @@
 
 mod support;
 
+mod compliance;
 mod lifecycle;
 mod readback;
 mod texture;
