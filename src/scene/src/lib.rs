@@ -9,3 +9,8 @@ pub mod rig;
 pub use hash::{sha256_hex, ContentHash};
 pub use input_error::{InputError, InputErrorKind, Location};
 pub use rig::{CameraSpec, LoadedRig, PanTiltSpec, ProjectorSpec, RigFile, SimulationSpec};
+
+pub mod calibration;
+pub mod material;
+pub mod mesh;
+pub mod probe;
