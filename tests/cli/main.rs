@@ -6,3 +6,4 @@ mod control;
 mod crash;
 mod errors;
 mod real_rig;
+mod sim;

@@ -21,6 +21,11 @@ pub struct ServoConfig {
     pub initial_goal_position: i32,
     /// Velocity Limit, in 0.229 rev/min.
     pub velocity_limit: u32,
+    /// Play between the horn (where the encoder sits) and the load it carries, in
+    /// encoder steps: after a change of direction the first `backlash_steps` of horn
+    /// travel do not move the load. The encoder cannot see it; the approach direction
+    /// of a plan exists because of it.
+    pub backlash_steps: f64,
 }
 
 /// Hardware Error Status bit a stall sets (overload).
@@ -56,6 +61,8 @@ pub(crate) struct SimServo {
     rest_steps: f64,
     motion: Option<Motion>,
     stalled: bool,
+    /// Where the carried load is (continuous steps), inside the backlash band.
+    load_steps: f64,
 }
 
 fn put(table: &mut [u8], reg: ct::Register, value: u32) {
@@ -104,7 +111,9 @@ impl SimServo {
         put(&mut table, ct::PRESENT_INPUT_VOLTAGE, 120);
         put(&mut table, ct::PRESENT_TEMPERATURE, 30);
         let rest_steps = config.initial_position as f64;
-        let mut servo = SimServo { config, table, rest_steps, motion: None, stalled: false };
+        // At power-up the play is taken up from below (a stated choice).
+        let load_steps = rest_steps - config.backlash_steps;
+        let mut servo = SimServo { config, table, rest_steps, motion: None, stalled: false, load_steps };
         servo.refresh(ClockTime::ZERO);
         servo
     }
@@ -125,7 +134,12 @@ impl SimServo {
                 self.motion = None;
             }
         }
-        let present = self.current_steps(now).round() as i32;
+        let horn = self.current_steps(now);
+        // Within one motion the horn moves one way, so clamping the load into the band
+        // at each refresh is exact; a reversal only happens between motions.
+        let b = self.config.backlash_steps;
+        self.load_steps = self.load_steps.clamp(horn - b, horn + b);
+        let present = horn.round() as i32;
         let moving = self.motion.is_some();
         put(&mut self.table, ct::PRESENT_POSITION, present as u32);
         put(&mut self.table, ct::MOVING, moving as u32);
@@ -147,6 +161,10 @@ impl SimServo {
     }
     pub fn moving(&self) -> bool {
         self.motion.is_some()
+    }
+    /// Where the load is (continuous encoder steps), which the encoder does not report.
+    pub fn load_steps(&self) -> f64 {
+        self.load_steps
     }
 
     pub fn read(&mut self, address: u16, length: u16, now: ClockTime) -> Result<Vec<u8>, ErrorKind> {
@@ -251,11 +269,29 @@ mod tests {
             initial_position: 2100,
             initial_goal_position: 2048,
             velocity_limit: 200,
+            backlash_steps: 0.0,
         })
     }
 
     fn t(secs: f64) -> ClockTime {
         ClockTime::from_secs_f64(secs)
+    }
+
+    #[test]
+    fn backlash_swallows_the_first_travel_after_a_change_of_direction() {
+        let mut s = SimServo::new(ServoConfig { backlash_steps: 5.0, ..servo().config });
+        s.write(ct::TORQUE_ENABLE.address, &[1], t(0.0)).unwrap();
+        let start = s.present_position() as f64;
+        s.write(ct::GOAL_POSITION.address, &((start as i32 + 100) as u32).to_le_bytes(), t(0.0)).unwrap();
+        s.refresh(t(60.0));
+        assert_eq!(s.load_steps(), start + 100.0 - 5.0, "moving up, the load trails by the play");
+        s.write(ct::GOAL_POSITION.address, &((start as i32 + 96) as u32).to_le_bytes(), t(60.0)).unwrap();
+        s.refresh(t(120.0));
+        assert_eq!(s.present_position() as f64, start + 96.0);
+        assert_eq!(s.load_steps(), start + 95.0, "4 steps back inside the 10-step band moved the load not at all");
+        s.write(ct::GOAL_POSITION.address, &((start as i32 + 80) as u32).to_le_bytes(), t(120.0)).unwrap();
+        s.refresh(t(180.0));
+        assert_eq!(s.load_steps(), start + 85.0, "then it is pushed from the other side");
     }
 
     #[test]

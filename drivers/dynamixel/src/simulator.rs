@@ -37,6 +37,7 @@ impl Default for SimConfig {
             initial_position,
             initial_goal_position: 2048,
             velocity_limit,
+            backlash_steps: 2.0,
         };
         SimConfig { baud: 57600, servos: vec![servo(1, 1020, 2148, 200), servo(2, 1060, 1998, 265)] }
     }
@@ -276,6 +277,11 @@ impl SimHandle {
 
     pub fn present_position(&self, id: u8) -> Option<i32> {
         self.with_servo(id, |s, _| s.present_position())
+    }
+    /// Where servo `id`'s load is (encoder steps, continuous): the horn's position
+    /// less the backlash the last change of direction left.
+    pub fn load_position(&self, id: u8) -> Option<f64> {
+        self.with_servo(id, |s, _| s.load_steps())
     }
     pub fn goal_position(&self, id: u8) -> Option<i32> {
         self.with_servo(id, |s, _| s.goal_position())
