@@ -24,6 +24,7 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     let manifest = read_manifest(&run).ok();
     let mut rows: BTreeMap<usize, PoseRow> = BTreeMap::new();
     let mut problems = Vec::new();
+    let mut interruptions_per_pose: BTreeMap<usize, f64> = BTreeMap::new();
     let mut planned = (0usize, 0usize, 0usize);
     for doc in docs {
         match doc {
@@ -53,7 +54,12 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
                     row.planned_end_secs = c.planned_end.secs_f64();
                 }
             }
-            Document::Interruption(i) => problems.push(format!("{:?} at pose {:?}: {}", i.what, i.pose_index, i.reason)),
+            Document::Interruption(i) => {
+                if let Some(p) = i.pose_index {
+                    *interruptions_per_pose.entry(p).or_insert(0.0) += 1.0;
+                }
+                problems.push(format!("{:?} at pose {:?}: {}", i.what, i.pose_index, i.reason))
+            }
             Document::Stop(s) => problems.push(format!("session ended {:?}: {}", s.exit_status, s.reason)),
             Document::Choice(_) | Document::Descriptor(_) => {}
         }
@@ -93,6 +99,9 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
         bar_chart(&dir.join("pose_mean_values.png"), &rows.values().map(|r| r.mean_value).collect::<Vec<_>>())?;
         bar_chart(&dir.join("frames_per_pose.png"), &rows.values().map(|r| r.frames as f64).collect::<Vec<_>>())?;
         bar_chart(&dir.join("saturated_pixels_per_pose.png"), &rows.values().map(|r| r.saturated as f64).collect::<Vec<_>>())?;
+        let last_pose = rows.keys().chain(interruptions_per_pose.keys()).max().copied().unwrap_or(0);
+        let interruptions: Vec<f64> = (0..=last_pose).map(|p| interruptions_per_pose.get(&p).copied().unwrap_or(0.0)).collect();
+        bar_chart(&dir.join("interruptions_per_pose.png"), &interruptions)?;
         println!("plots written to {}", dir.display());
     }
     Ok(ExitCode::SUCCESS)

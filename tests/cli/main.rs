@@ -6,4 +6,5 @@ mod control;
 mod crash;
 mod errors;
 mod real_rig;
+mod report;
 mod sim;
