@@ -13,7 +13,7 @@ const CALIBRATION_UNITS: &[&str] = &[
 ];
 
 pub fn parse_strict<T: DeserializeOwned>(text: &str, file: &str) -> Result<T, InputError> {
-    parse_toml(text, file).map_err(|e| reclassify_unit(e))
+    parse_toml(text, file).map_err(reclassify_unit)
 }
 
 fn stem(key: &str) -> &str {

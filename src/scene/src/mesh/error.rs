@@ -42,6 +42,10 @@ pub enum MeshError {
     #[error("the mesh has no triangles{}", if *after_repair { " left after removing degenerate and duplicate ones" } else { "" })]
     Empty { after_repair: bool },
 
+    /// A parameter of a mesh operation (perturbation) out of its range.
+    #[error("{field}: {reason}")]
+    InvalidSpec { field: &'static str, reason: String },
+
     /// A validation fault of a mesh loaded from `file`.
     #[error("{file}: {source}")]
     InFile { file: String, source: Box<MeshError> },
@@ -70,9 +74,10 @@ impl MeshError {
             MeshError::NonManifoldEdge { .. } => InputErrorKind::Contradiction,
             MeshError::Empty { .. } => InputErrorKind::Limit,
             MeshError::InFile { source, .. } => source.kind(),
-            MeshError::NonFinite { .. } | MeshError::IndexOutOfRange { .. } | MeshError::AttributeLength { .. } => {
-                InputErrorKind::InvalidValue
-            }
+            MeshError::NonFinite { .. }
+            | MeshError::InvalidSpec { .. }
+            | MeshError::IndexOutOfRange { .. }
+            | MeshError::AttributeLength { .. } => InputErrorKind::InvalidValue,
         }
     }
 }
@@ -92,5 +97,23 @@ impl From<MeshError> for InputError {
             other => ("<mesh>".to_string(), None, other.to_string()),
         };
         InputError::new(kind, file, reason).at(location)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mesh_faults_become_input_errors_with_file_line_and_kind() {
+        let e = MeshError::Syntax { file: "a.obj".into(), line: 7, reason: "`v`: `x` is not a number".into() };
+        let ie: InputError = e.into();
+        assert_eq!(ie.to_string(), "a.obj:7:1: `v`: `x` is not a number [syntax]");
+        let ie: InputError = MeshError::MissingUvs.in_file("b.ply").into();
+        assert_eq!(ie.kind, InputErrorKind::MissingKey);
+        assert!(ie.to_string().starts_with("b.ply: the mesh has no texture coordinates"), "{ie}");
+        // Errors that already name their file are not wrapped twice.
+        let io = MeshError::Io { file: "c.obj".into(), reason: "gone".into() };
+        assert_eq!(io.clone().in_file("other"), io);
     }
 }

@@ -68,9 +68,9 @@ impl Mesh {
         let first = *it.next()?;
         let mut b = Aabb { min_m: first, max_m: first };
         for p in it {
-            for k in 0..3 {
-                b.min_m[k] = b.min_m[k].min(p[k]);
-                b.max_m[k] = b.max_m[k].max(p[k]);
+            for (k, &c) in p.iter().enumerate() {
+                b.min_m[k] = b.min_m[k].min(c);
+                b.max_m[k] = b.max_m[k].max(c);
             }
         }
         Some(b)
@@ -109,10 +109,7 @@ impl Mesh {
     /// Volume enclosed, in m³, by the divergence theorem: positive when the triangles
     /// wind counter-clockwise seen from outside (normals outward).
     pub fn signed_volume_m3(&self) -> f64 {
-        (0..self.triangles.len())
-            .filter_map(|t| self.corners_m(t))
-            .map(|[a, b, c]| dot(a, cross(b, c)) / 6.0)
-            .sum()
+        (0..self.triangles.len()).filter_map(|t| self.corners_m(t)).map(|[a, b, c]| dot(a, cross(b, c)) / 6.0).sum()
     }
 
     /// Area-weighted vertex normals. Vertices at one position (a UV seam) share the
@@ -138,7 +135,7 @@ impl Mesh {
     /// triangles as little-endian u32. Anything that changes the surface changes it.
     pub fn content_hash(&self) -> ContentHash {
         let mut bytes = Vec::with_capacity(16 + self.positions_m.len() * 64 + self.triangles.len() * 12);
-        let mut f = |bytes: &mut Vec<u8>, x: f64| bytes.extend_from_slice(&(x + 0.0).to_le_bytes());
+        let f = |bytes: &mut Vec<u8>, x: f64| bytes.extend_from_slice(&(x + 0.0).to_le_bytes());
         bytes.extend_from_slice(b"vilcap-mesh-v1\0");
         bytes.extend_from_slice(&(self.positions_m.len() as u64).to_le_bytes());
         bytes.extend_from_slice(&(self.triangles.len() as u64).to_le_bytes());

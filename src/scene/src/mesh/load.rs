@@ -53,6 +53,28 @@ mod tests {
     }
 
     #[test]
+    fn cube_files_written_as_obj_ascii_and_binary_ply_load_equal() {
+        use crate::mesh::test_fixtures::*;
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            p
+        };
+        let obj = load_mesh(&write("cube.obj", cube_obj().as_bytes())).unwrap();
+        let ascii = load_mesh(&write("cube.PLY", cube_ply_ascii().as_bytes())).unwrap();
+        let binary = load_mesh(&write("cube_bin.ply", &cube_ply_binary_le())).unwrap();
+        assert_eq!(obj.mesh, cube_reference());
+        assert_eq!(ascii.mesh, obj.mesh);
+        assert_eq!(binary.mesh, obj.mesh);
+        assert!(binary.file.ends_with("cube_bin.ply"));
+        // A syntax fault in a file on disk names that file.
+        let bad = write("bad.obj", b"v 0 0 0\nv 1 0\n");
+        let e = load_mesh(&bad).unwrap_err();
+        assert!(e.to_string().starts_with(&format!("{}:2: ", bad.display())), "{e}");
+    }
+
+    #[test]
     fn the_glmark2_bunny_loads_if_installed() {
         let path = Path::new("/usr/share/glmark2/models/bunny.obj");
         if !path.exists() {

@@ -76,10 +76,8 @@ pub fn parse_obj(text: &str, file: &str) -> Result<LoadedMesh, MeshError> {
         }
     }
 
-    let mut notes: Vec<String> = ignored
-        .iter()
-        .map(|(k, (n, first))| format!("ignored {n} `{k}` line(s), first at line {first}"))
-        .collect();
+    let mut notes: Vec<String> =
+        ignored.iter().map(|(k, (n, first))| format!("ignored {n} `{k}` line(s), first at line {first}")).collect();
     let all = |p: &dyn Fn(&Corner) -> bool| faces.iter().flat_map(|f| &f.corners).all(p);
     let any = |p: &dyn Fn(&Corner) -> bool| faces.iter().flat_map(|f| &f.corners).any(p);
     // An attribute on only some corners cannot be one-per-corner; drop it and say so,
@@ -119,11 +117,7 @@ fn fan(faces: &[Face], mut index: impl FnMut(&Corner) -> u32) -> Vec<[u32; 3]> {
 /// One vertex per distinct (v, vt, vn) in order of first use.
 fn weld(faces: &[Face], v: &[[f64; 3]], vt: &[[f64; 2]], vn: &[[f64; 3]], keep_uv: bool, keep_n: bool) -> Mesh {
     let mut ids: HashMap<(i64, i64, i64), u32> = HashMap::new();
-    let mut mesh = Mesh {
-        normals: keep_n.then(Vec::new),
-        uvs: keep_uv.then(Vec::new),
-        ..Default::default()
-    };
+    let mut mesh = Mesh { normals: keep_n.then(Vec::new), uvs: keep_uv.then(Vec::new), ..Default::default() };
     let triangles = fan(faces, |c| {
         let key = (c.v, if keep_uv { c.vt.unwrap_or(-1) } else { -1 }, if keep_n { c.vn.unwrap_or(-1) } else { -1 });
         *ids.entry(key).or_insert_with(|| {
@@ -230,7 +224,7 @@ mod tests {
         assert_eq!(e, MeshError::Syntax { file: "bad.obj".into(), line: 3, reason: "`v`: `x` is not a number".into() });
         let e = parse_obj("v 0 0 0\n\nf 1 2\n", "bad.obj").unwrap_err();
         assert!(e.to_string().starts_with("bad.obj:3: "), "{e}");
-        let e = parse_obj("v 0 0 0\nf 1 2 4\n", "bad.obj").unwrap_err();
+        let e = parse_obj("v 0 0 0\nf 1 1 4\n", "bad.obj").unwrap_err();
         assert!(e.to_string().contains("bad.obj:2:") && e.to_string().contains("index 4"), "{e}");
         let e = parse_obj("v 0 0 0\nf 1 0 1\n", "bad.obj").unwrap_err();
         assert!(e.to_string().contains("index 0"), "{e}");

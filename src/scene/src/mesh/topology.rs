@@ -156,6 +156,21 @@ mod tests {
     }
 
     #[test]
+    fn two_tetrahedra_touching_at_a_vertex_are_not_a_manifold() {
+        let mut m = tetra();
+        let t2 = tetra();
+        // A second tetrahedron mirrored through vertex 0 (mirroring flips winding, so
+        // swap two corners to keep it outward).
+        let base = m.positions_m.len() as u32;
+        m.positions_m.extend(t2.positions_m[1..].iter().map(|p| [-p[0], -p[1], -p[2]]));
+        let map = |i: u32| if i == 0 { 0 } else { base + i - 1 };
+        m.triangles.extend(t2.triangles.iter().map(|t| [map(t[0]), map(t[2]), map(t[1])]));
+        assert!(m.edge_faces().values().all(|f| f.len() == 2), "every edge is fine");
+        assert!(m.signed_volume_m3() > 0.0);
+        assert!(!m.is_closed_manifold(), "but vertex 0 is a bowtie");
+    }
+
+    #[test]
     fn a_third_face_on_an_edge_is_non_manifold_and_a_flipped_face_is_not_oriented() {
         let mut m = tetra();
         m.positions_m.push([1.0, 1.0, 1.0]);

@@ -1,7 +1,9 @@
 //! `R_env`: the rotation that takes a direction in the board frame `B` into the probe
 //! frame `P` (see convention.rs and design/image-formation.md, "Frames and notation").
 //!
-//!     d_P = R_env · d_B,   R_env = R_z(−spin_rad) · align
+//! ```text
+//! d_P = R_env · d_B,   R_env = R_z(−spin_rad) · align
+//! ```
 //!
 //! - `align` is any rotation from board axes to probe axes (e.g. board +y up to probe
 //!   +z up); identity when the board's +z is meant to be the probe's zenith.

@@ -18,7 +18,8 @@ pub enum ProbeError {
     #[error("{source_name}: {report}")]
     BadTexels {
         source_name: String,
-        report: TexelReport,
+        // Boxed: the report is large and errors travel by value through every `?`.
+        report: Box<TexelReport>,
     },
     /// A parameter of an analytic probe or a rotation that makes no sense.
     #[error("invalid probe parameter: {0}")]

@@ -99,7 +99,7 @@ impl LatLongProbe {
         } else {
             Err(ProbeError::BadTexels {
                 source_name: source_name.to_string(),
-                report,
+                report: Box::new(report),
             })
         }
     }
