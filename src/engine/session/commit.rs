@@ -1,0 +1,77 @@
+//! The end of a pose: its results written, then its events and checkpoint committed in
+//! one journal append.
+
+use super::*;
+
+impl Session {
+    /// Write the pose's results and commit its events with its checkpoint, in one
+    /// journal append.
+    pub(super) fn commit(
+        &mut self,
+        rig: &mut ActiveRig,
+        pose: &PlannedPose,
+        accumulators: BTreeMap<String, PoseAccumulator>,
+        mut events: Vec<EventDoc>,
+    ) -> Flow<PoseEnd> {
+        for (camera, acc) in accumulators {
+            let result = acc.finish();
+            let rel = self.run.pose_result_rel_path(pose.index, &camera);
+            let sha = write_pose_result_exr(
+                &*self.storage,
+                &self.run.abs(&rel),
+                result.width,
+                result.height,
+                &result.value,
+                &result.valid,
+                &result.variance,
+            )?;
+            events.push(EventDoc {
+                stream: "poses".into(),
+                seq_num: self.p.next_seq + events.len() as u64,
+                pose_index: pose.index,
+                data: EventData::PoseResult {
+                    camera: camera.clone(),
+                    file: rel,
+                    width: result.width,
+                    height: result.height,
+                    valid_pixels: result.valid_pixels,
+                    mean_value: result.mean_value,
+                    pixels_sha256: sha,
+                },
+                timestamps: EventTimestamps {
+                    wall_utc: utc_now_string(),
+                    device_sequence_number: None,
+                    device_timestamp_secs: None,
+                    clock: self.clock.now(),
+                },
+            });
+        }
+        let pan_tilt = match rig.pan_tilt.position() {
+            Ok(p) => p,
+            Err(e) => return Ok(PoseEnd::Suspend(e)),
+        };
+        let next_seq = self.p.next_seq + events.len() as u64;
+        let planned_end = pose.start.plus_secs(pose_body_secs(&self.plan.template, &self.plan.patterns, pose.view));
+        let mut docs: Vec<Document> = Vec::with_capacity(events.len() + 1);
+        for e in &events {
+            *self.p.events_per_stream.entry(e.stream.clone()).or_insert(0) += 1;
+        }
+        docs.extend(events.into_iter().map(Document::Event));
+        docs.push(Document::Checkpoint(CheckpointDoc {
+            pose_index: pose.index,
+            view: pose.view,
+            next_seq_num: next_seq,
+            planned_end,
+            pan_tilt,
+        }));
+        crate::crash::point("engine.before-commit");
+        self.append(docs)?;
+        self.p.next_seq = next_seq;
+        self.p.committed_poses.insert(pose.index);
+        self.p.last_pan_tilt = Some(pan_tilt);
+        self.remember(pan_tilt, ApproachDirection::FromBelow);
+        crate::crash::point("engine.after-commit");
+        self.manifest(run_state(self.machine.state()), None)?;
+        Ok(PoseEnd::Committed)
+    }
+}

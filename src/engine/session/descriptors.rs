@@ -1,0 +1,43 @@
+//! The descriptors of the journal's two streams: every field with its type and units.
+
+use super::*;
+
+pub(super) fn field(name: &str, dtype: &str, units: &str) -> FieldDescriptor {
+    FieldDescriptor { name: name.into(), dtype: dtype.into(), units: units.into() }
+}
+
+pub(super) fn descriptor_frames() -> Document {
+    Document::Descriptor(DescriptorDoc {
+        stream: "frames".into(),
+        fields: vec![
+            field("camera", "string", "none"),
+            field("pattern", "integer", "none"),
+            field("frame_code", "integer", "none"),
+            field("exposure_secs", "number", "secs"),
+            field("gain_db", "number", "db"),
+            field("bit_depth", "integer", "bits"),
+            field("pedestal_counts", "number", "counts"),
+            field("exposure_start", "integer", "nanos"),
+            field("pan_rad", "number", "rad"),
+            field("tilt_rad", "number", "rad"),
+            field("file", "file", "counts"),
+            field("samples_sha256", "string", "none"),
+            field("saturated_pixels", "integer", "pixels"),
+        ],
+    })
+}
+
+pub(super) fn descriptor_poses() -> Document {
+    Document::Descriptor(DescriptorDoc {
+        stream: "poses".into(),
+        fields: vec![
+            field("camera", "string", "none"),
+            field("file", "file", "counts_per_sec"),
+            field("width", "integer", "px"),
+            field("height", "integer", "px"),
+            field("valid_pixels", "integer", "pixels"),
+            field("mean_value", "number", "counts_per_sec"),
+            field("pixels_sha256", "string", "none"),
+        ],
+    })
+}

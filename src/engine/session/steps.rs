@@ -1,0 +1,188 @@
+//! Executing a pose's steps over the devices: moves, settles, patterns, exposures and
+//! grabs, each frame added to the pose's result as it arrives.
+
+use super::*;
+
+impl Session {
+    pub(super) fn run_pose(&mut self, rig: &mut ActiveRig, pose: &PlannedPose) -> Flow<PoseEnd> {
+        let mut accumulators: BTreeMap<String, PoseAccumulator> = BTreeMap::new();
+        let mut events: Vec<EventDoc> = Vec::new();
+        let mut shown: Option<(usize, u64)> = None;
+        for (step_index, step) in pose.steps.iter().enumerate() {
+            match self.run_step(rig, pose, step, &mut shown, &mut accumulators, &mut events) {
+                Ok(()) => {}
+                Err(StepError::Engine(e)) => return Err(e),
+                Err(StepError::Device(e)) if e.is_link_loss() || e.cause() == "device-reported" => {
+                    return Ok(PoseEnd::Suspend(e))
+                }
+                Err(StepError::Device(e)) => return Ok(PoseEnd::Fault(format!("pose {}: {e}", pose.index))),
+                Err(StepError::Data(m)) => return Ok(PoseEnd::Fault(format!("pose {}: {m}", pose.index))),
+            }
+            if matches!(step, Step::Grab { .. }) {
+                crate::crash::point("engine.mid-pose");
+            }
+            self.observe(Observation::StepDone { pose: pose.index, step: step_index })?;
+            self.take_requests(Some(pose.index))?;
+            if !matches!(self.machine.state(), EngineState::Running | EngineState::Pausing) {
+                tracing::warn!("pose {} interrupted after step {step_index}; its partial work is discarded", pose.index);
+                return Ok(PoseEnd::Interrupted);
+            }
+            if matches!(step, Step::Checkpoint) {
+                return self.commit(rig, pose, accumulators, events);
+            }
+        }
+        Err(EngineError::Internal(format!("pose {} has no checkpoint step", pose.index)))
+    }
+
+    pub(super) fn run_step(
+        &mut self,
+        rig: &mut ActiveRig,
+        pose: &PlannedPose,
+        step: &Step,
+        shown: &mut Option<(usize, u64)>,
+        accumulators: &mut BTreeMap<String, PoseAccumulator>,
+        events: &mut Vec<EventDoc>,
+    ) -> Result<(), StepError> {
+        match step {
+            Step::Move { pan_rad, tilt_rad, speed_rad_per_sec, accel_rad_per_sec2, purpose } => {
+                let cmd = MoveCommand {
+                    pan_rad: *pan_rad,
+                    tilt_rad: *tilt_rad,
+                    speed_rad_per_sec: *speed_rad_per_sec,
+                    accel_rad_per_sec2: *accel_rad_per_sec2,
+                };
+                let from = rig.pan_tilt.position()?;
+                rig.pan_tilt.start_move(&cmd)?;
+                let planned = move_duration_secs(from, &cmd);
+                wait_for_motion(&**rig.pan_tilt, &self.clock, planned, planned * 2.0 + 5.0)?;
+                if *purpose == MovePurpose::Approach {
+                    // From here on the pose runs on its planned time, whatever the
+                    // approach took: a resumed pose replays the uninterrupted one.
+                    if let Some(vc) = &self.virtual_clock {
+                        vc.set_time(pose.start).map_err(|e| StepError::Data(e.to_string()))?;
+                    }
+                }
+            }
+            Step::Settle { secs } => self.clock.sleep_secs(*secs),
+            Step::ShowPattern { pattern, frame_code } => {
+                let frame = self.projector_frame(*pattern, *frame_code, rig.projector.resolution())?;
+                let presented = rig.projector.show(&frame)?;
+                if presented.frame_code != Some(*frame_code) {
+                    return Err(StepError::Data(format!(
+                        "projector presented {:?}, expected frame code {frame_code}",
+                        presented.frame_code
+                    )));
+                }
+                *shown = Some((*pattern, *frame_code));
+            }
+            Step::Expose { camera, exposure_secs, gain_db } => {
+                let cam = camera_mut(rig, camera)?;
+                let settings = cam.settings();
+                if settings.exposure_secs != *exposure_secs {
+                    cam.set_exposure_secs(*exposure_secs)?;
+                }
+                if settings.gain_db != *gain_db {
+                    cam.set_gain_db(*gain_db)?;
+                }
+            }
+            Step::Grab { camera, pattern } => {
+                let (shown_pattern, frame_code) = shown.ok_or_else(|| StepError::Data("grab before any pattern".into()))?;
+                if shown_pattern != *pattern {
+                    return Err(StepError::Data(format!("grab for pattern {pattern} while pattern {shown_pattern} is shown")));
+                }
+                let position = rig.pan_tilt.position()?;
+                let timeout = self.plan.template.grab_timeout_secs;
+                let frame = camera_mut(rig, camera)?.grab(timeout)?;
+                let weight = self.plan.patterns[*pattern].weight;
+                let acc = accumulators
+                    .entry(camera.clone())
+                    .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height, self.threads));
+                acc.add(&frame, weight, self.noise).map_err(StepError::Data)?;
+                let saturation = frame.saturation_counts();
+                let saturated_pixels = frame.samples.iter().filter(|z| **z >= saturation).count() as u64;
+                let file = if self.plan.keep_raw_frames {
+                    let rel = self.run.frame_rel_path(pose.index, camera, *pattern);
+                    let path = self.run.abs(&rel);
+                    if let Some(parent) = path.parent() {
+                        std::fs::create_dir_all(parent).map_err(|e| StepError::Engine(RecordsError::Io { path: parent.to_path_buf(), op: "create frame folder", source: e }.into()))?;
+                    }
+                    write_frame_exr(&*self.storage, &path, &frame).map_err(|e| StepError::Engine(e.into()))?;
+                    Some(rel)
+                } else {
+                    None
+                };
+                events.push(EventDoc {
+                    stream: "frames".into(),
+                    seq_num: self.p.next_seq + events.len() as u64,
+                    pose_index: pose.index,
+                    data: EventData::Frame {
+                        camera: camera.clone(),
+                        pattern: *pattern,
+                        frame_code,
+                        exposure_secs: frame.meta.exposure_secs,
+                        gain_db: frame.meta.gain_db,
+                        bit_depth: frame.meta.bit_depth,
+                        pedestal_counts: frame.meta.pedestal_counts,
+                        exposure_start: frame.meta.exposure_start,
+                        pan_rad: position.pan_rad,
+                        tilt_rad: position.tilt_rad,
+                        file,
+                        samples_sha256: samples_sha256(&frame.samples),
+                        saturated_pixels,
+                    },
+                    timestamps: EventTimestamps {
+                        wall_utc: utc_now_string(),
+                        device_sequence_number: Some(frame.meta.sequence_number),
+                        device_timestamp_secs: frame.meta.device_timestamp_secs,
+                        clock: frame.meta.received,
+                    },
+                });
+            }
+            Step::Checkpoint => {}
+        }
+        Ok(())
+    }
+
+    pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32)) -> Result<ProjectorFrame, StepError> {
+        let p = self.plan.patterns.get(pattern).ok_or_else(|| StepError::Data(format!("no pattern {pattern}")))?;
+        let content = match &p.image_file {
+            None => FrameContent::Uniform(p.drive_rgb),
+            Some(file) => FrameContent::Pixels(load_pattern_image(file, p.drive_rgb, width, height).map_err(StepError::Data)?),
+        };
+        Ok(ProjectorFrame { frame_code, width, height, content })
+    }
+}
+
+pub(super) enum StepError {
+    Device(DeviceError),
+    Engine(EngineError),
+    Data(String),
+}
+
+impl From<DeviceError> for StepError {
+    fn from(e: DeviceError) -> Self {
+        StepError::Device(e)
+    }
+}
+
+pub(super) fn camera_mut<'a>(rig: &'a mut ActiveRig, name: &str) -> Result<&'a mut vilcap_api::Active<Box<dyn vilcap_api::Camera>>, StepError> {
+    rig.cameras
+        .iter_mut()
+        .find(|c| c.info().name == name)
+        .ok_or_else(|| StepError::Data(format!("no camera named {name}")))
+}
+
+pub(super) fn load_pattern_image(path: &str, scale: [f32; 3], width: u32, height: u32) -> Result<Arc<[f32]>, String> {
+    let img = image::open(path).map_err(|e| format!("pattern image {path}: {e}"))?.to_rgb32f();
+    let (w, h) = img.dimensions();
+    let mut out = Vec::with_capacity((width * height * 3) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let px = img.get_pixel(x * w / width, y * h / height);
+            for c in 0..3 {
+                out.push((px[c] * scale[c]).clamp(0.0, 1.0));
+            }
+        }
+    }
+    Ok(out.into())
+}
