@@ -156,6 +156,19 @@ impl SimPanTilt {
         Ok(s)
     }
 
+    /// Freeze a running move where the axes are now (a halt).
+    fn stop_where_it_is(&mut self) -> DeviceResult<()> {
+        let now = self.handle.clock.now();
+        let mut s = self.link()?;
+        settle(&mut s, now);
+        if s.profile.is_some() {
+            s.rest = current(&s, now);
+            s.profile = None;
+            s.halted = true;
+        }
+        Ok(())
+    }
+
     fn begin(&mut self, to: PanTiltPosition, speed: f64, accel: f64) -> DeviceResult<()> {
         let now = self.handle.clock.now();
         let mut s = self.link()?;
@@ -200,15 +213,9 @@ impl Lifecycle for SimPanTilt {
         Ok(())
     }
     fn on_deactivate(&mut self) -> DeviceResult<()> {
-        let now = self.handle.clock.now();
-        let mut s = self.link()?;
-        settle(&mut s, now);
-        if s.profile.is_some() {
-            s.rest = current(&s, now);
-            s.profile = None;
-            s.halted = true;
-        }
-        s.lifecycle = LifecycleState::Inactive;
+        // An inactive unit does not move: a move still running is halted.
+        self.stop_where_it_is()?;
+        self.link()?.lifecycle = LifecycleState::Inactive;
         Ok(())
     }
     fn on_finalize(&mut self) -> DeviceResult<()> {
@@ -256,15 +263,7 @@ impl PanTilt for SimPanTilt {
         self.begin(PanTiltPosition { pan_rad: cmd.pan_rad, tilt_rad: cmd.tilt_rad }, cmd.speed_rad_per_sec, cmd.accel_rad_per_sec2)
     }
     fn halt(&mut self) -> DeviceResult<()> {
-        let now = self.handle.clock.now();
-        let mut s = self.link()?;
-        settle(&mut s, now);
-        if s.profile.is_some() {
-            s.rest = current(&s, now);
-            s.profile = None;
-            s.halted = true;
-        }
-        Ok(())
+        self.stop_where_it_is()
     }
     fn home(&mut self, speed_rad_per_sec: f64, accel_rad_per_sec2: f64) -> DeviceResult<()> {
         self.begin(PanTiltPosition { pan_rad: 0.0, tilt_rad: 0.0 }, speed_rad_per_sec, accel_rad_per_sec2)
