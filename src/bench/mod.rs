@@ -2,19 +2,22 @@
 
 pub mod engine;
 pub mod figure;
+pub mod twin;
 
 pub use figure::{Bound, Figure, Kind};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Area {
     Engine,
+    Twin,
 }
 
 impl Area {
-    pub const ALL: [Area; 1] = [Area::Engine];
+    pub const ALL: [Area; 2] = [Area::Engine, Area::Twin];
     pub fn name(self) -> &'static str {
         match self {
             Area::Engine => "engine",
+            Area::Twin => "twin",
         }
     }
 }
@@ -24,5 +27,6 @@ pub fn run_area(area: Area, accuracy: bool, timing: bool) -> Result<Vec<Figure>,
     let scratch = tempfile::Builder::new().prefix(&format!("vilcap-bench-{}-", area.name())).tempdir().map_err(|e| e.to_string())?;
     match area {
         Area::Engine => engine::figures(accuracy, timing, scratch.path()),
+        Area::Twin => twin::figures(accuracy, timing),
     }
 }

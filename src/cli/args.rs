@@ -135,6 +135,7 @@ pub struct DevicesArgs {
 pub enum BenchArea {
     All,
     Engine,
+    Twin,
 }
 
 #[derive(Debug, Args)]

@@ -11,6 +11,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
     let areas: Vec<Area> = match args.area {
         BenchArea::All => Area::ALL.to_vec(),
         BenchArea::Engine => vec![Area::Engine],
+        BenchArea::Twin => vec![Area::Twin],
     };
     let (accuracy, timing) = match (args.accuracy, args.timing) {
         (false, false) => (true, true),

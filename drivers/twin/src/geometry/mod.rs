@@ -13,6 +13,9 @@
 //!   shadowing themselves.
 //! - camera.rs: the pinhole camera (OpenCV optical frame, pixel centres at integers).
 
+// `!(x > 0.0)` is how these checks refuse NaN along with the out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod bvh;
 mod bvh_build;
 mod camera;

@@ -49,7 +49,7 @@ fn sphere_mesh_hits_agree_with_the_analytic_sphere_within_the_tessellation_error
     for _ in 0..2000 {
         let origin = unit(&mut s).map(|c| c * 0.2);
         // Aim near the sphere so a share of rays graze and miss.
-        let target = unit(&mut s).map(|c| c * 0.06 * uniform(&mut s));
+        let target = unit(&mut s).map(|c| c * 0.08 * uniform(&mut s));
         let ray = Ray::new(origin, sub(target, origin)).unwrap();
         let closest_approach = norm(ray.at(-dot(ray.origin_m, ray.dir)));
         match bvh.closest_hit(&ray) {
@@ -240,7 +240,7 @@ fn the_ray_through_the_principal_point_is_the_optical_axis() {
 #[test]
 fn projecting_a_hit_point_with_the_calibration_type_returns_the_pixel() {
     let bvh = Bvh::build(&default_object()).unwrap();
-    let cam = Camera::look_at(64, 48, 0.8, [0.25, -0.1, 0.12], [0.0; 3], [0.0, 0.0, 1.0]).unwrap();
+    let cam = Camera::look_at(64, 48, 0.4, [0.25, -0.1, 0.12], [0.0; 3], [0.0, 0.0, 1.0]).unwrap();
     let k = cam.intrinsics();
     k.validate().unwrap();
     let camera_from_world = k.camera_from_world();

@@ -15,7 +15,7 @@ impl<T: Copy> Image<T> {
     /// An image from row-major pixels; refuses a size mismatch or an empty image (an empty
     /// exposure is always a caller's mistake, and would make every statistic NaN).
     pub fn new(width: u32, height: u32, pixels: Vec<T>) -> Result<Image<T>, SensorError> {
-        let expected = (width as usize).checked_mul(height as usize).unwrap_or(usize::MAX);
+        let expected = (width as usize).saturating_mul(height as usize);
         if expected == 0 || pixels.len() != expected {
             return Err(SensorError::ImageSize { width, height, expected, found: pixels.len() });
         }

@@ -1,0 +1,162 @@
+//! The probe as a list of light cells in the board frame: the probe box-filtered onto a
+//! `2h × h` lat-long grid, each cell with its exact solid angle and exact ∫ ω dω (the
+//! estimator in mod.rs). Cells with no radiance, and cells whose centre direction the
+//! mask refuses (the "restricted" reference), are left out: the mask is applied at cell
+//! resolution, so its edge is quantised to one cell (state the rows with the result).
+
+use std::f64::consts::PI;
+
+use vilcap_scene::probe::EnvRotation;
+
+use super::error::GroundTruthError;
+use super::source::ProbeSource;
+use crate::geometry::vec3::{dot, normalized};
+
+/// ∫ ω dω (probe frame) and the solid angle of the lat-long cell u ∈ [u0, u1],
+/// v ∈ [v0, v1], in closed form (φ = 2πu − π, θ = πv):
+///
+/// ```text
+/// ∫ ω dω = ( S (sin φ1 − sin φ0),  S (cos φ0 − cos φ1),  C (φ1 − φ0) )
+/// S = ∫ sin²θ dθ = (Δ − cos(θ0 + θ1) sin Δ) / 2,   C = ∫ sin θ cos θ dθ = sin(θ0 + θ1) sin Δ / 2
+/// Ω = (φ1 − φ0)(cos θ0 − cos θ1) = (φ1 − φ0) · 2 sin((θ0 + θ1)/2) sin(Δ/2),   Δ = θ1 − θ0
+/// ```
+/// (the sum and difference forms avoid cancellation for small cells).
+pub fn cell_direction_integral(u0: f64, u1: f64, v0: f64, v1: f64) -> ([f64; 3], f64) {
+    let (phi0, phi1) = (2.0 * PI * u0 - PI, 2.0 * PI * u1 - PI);
+    let (theta0, theta1) = (PI * v0, PI * v1);
+    let (delta, sum) = (theta1 - theta0, theta0 + theta1);
+    let s = 0.5 * (delta - sum.cos() * delta.sin());
+    let c = 0.5 * sum.sin() * delta.sin();
+    let dphi = phi1 - phi0;
+    let m = [s * (phi1.sin() - phi0.sin()), s * (phi0.cos() - phi1.cos()), c * dphi];
+    let omega_sr = dphi * 2.0 * (0.5 * sum).sin() * (0.5 * delta).sin();
+    (m, omega_sr)
+}
+
+/// One cell of the light grid (or a sub-cell of one), board frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightCell {
+    /// Average radiance over the cell.
+    pub radiance: [f64; 3],
+    /// The cell in probe lat-long coordinates (for splitting it).
+    pub uv_bounds: [f64; 4],
+    /// ∫_cell ω dω in the board frame: n·this is ∫_cell (n·ω) dω exactly.
+    pub dir_integral: [f64; 3],
+    /// The cell's mean direction (unit), board frame.
+    pub dir: [f64; 3],
+    pub solid_angle_sr: f64,
+    /// sin of (a bound on) the cell's angular radius about `dir`: the whole cell is
+    /// above the horizon of n when n·dir > this, below when n·dir < −this.
+    pub horizon_sin: f64,
+}
+
+/// The probe as light cells in the board frame.
+#[derive(Debug, Clone)]
+pub struct LightGrid {
+    pub rows: usize,
+    pub cells: Vec<LightCell>,
+    /// `SPLIT × SPLIT` sub-cells of `cells[i]` at `children[i·SPLIT² ..]`, made once
+    /// (by [`LightGrid::with_children`]) so that no pixel pays the trigonometry.
+    pub children: Vec<LightCell>,
+    board_from_probe: [[f64; 3]; 3],
+}
+
+/// Sub-cells per side when a cell straddles the horizon.
+pub const SPLIT: usize = 4;
+
+impl LightGrid {
+    /// `rows` is capped at the source's own rows (downsampling only: upsampling a texel
+    /// grid adds no information and costs time).
+    pub fn build(
+        probe: &dyn ProbeSource,
+        env: &EnvRotation,
+        rows: usize,
+        mask: Option<&dyn Fn([f64; 3]) -> bool>,
+    ) -> Result<LightGrid, GroundTruthError> {
+        let rows = probe.native_rows().map_or(rows, |n| rows.min(n));
+        if rows == 0 {
+            return Err(GroundTruthError::InvalidOption {
+                name: "light_rows",
+                value: rows.to_string(),
+                reason: "the light grid needs at least one row".into(),
+            });
+        }
+        let r = env.probe_from_board().inverse();
+        let m = r.matrix();
+        let board_from_probe = [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)]));
+        let mut grid = LightGrid { rows, cells: Vec::with_capacity(2 * rows * rows), children: Vec::new(), board_from_probe };
+        let cols = 2 * rows;
+        for row in 0..rows {
+            for col in 0..cols {
+                let b = [col as f64 / cols as f64, (col + 1) as f64 / cols as f64, row as f64 / rows as f64, (row + 1) as f64 / rows as f64];
+                let radiance = probe.cell_average(b[0], b[1], b[2], b[3]);
+                if !radiance.iter().all(|x| x.is_finite()) {
+                    return Err(GroundTruthError::InvalidOption {
+                        name: "probe",
+                        value: format!("{radiance:?} at cell ({row}, {col})"),
+                        reason: "radiance must be finite".into(),
+                    });
+                }
+                if radiance.iter().all(|&x| x == 0.0) {
+                    continue;
+                }
+                let Some(cell) = grid.cell(radiance, b) else { continue };
+                if mask.is_some_and(|allowed| !allowed(cell.dir)) {
+                    continue;
+                }
+                grid.cells.push(cell);
+            }
+        }
+        Ok(grid)
+    }
+
+    /// Makes the horizon sub-cells of every cell (a sub-cell with no direction, which
+    /// cannot happen for a cell of positive size, is a zero-radiance placeholder so the
+    /// indices stay aligned).
+    pub fn with_children(mut self) -> LightGrid {
+        let mut children = Vec::with_capacity(self.cells.len() * SPLIT * SPLIT);
+        for cell in &self.cells {
+            let [u0, u1, v0, v1] = cell.uv_bounds;
+            for idx in 0..SPLIT * SPLIT {
+                let (i, j, k) = ((idx % SPLIT) as f64, (idx / SPLIT) as f64, SPLIT as f64);
+                let b = [u0 + (u1 - u0) * i / k, u0 + (u1 - u0) * (i + 1.0) / k, v0 + (v1 - v0) * j / k, v0 + (v1 - v0) * (j + 1.0) / k];
+                children.push(self.cell(cell.radiance, b).unwrap_or(LightCell { radiance: [0.0; 3], ..*cell }));
+            }
+        }
+        self.children = children;
+        self
+    }
+
+    /// The sub-cells of `cells[index]`, if made.
+    pub fn children_of(&self, index: usize) -> &[LightCell] {
+        self.children.get(index * SPLIT * SPLIT..(index + 1) * SPLIT * SPLIT).unwrap_or(&[])
+    }
+
+    fn to_board(&self, d: [f64; 3]) -> [f64; 3] {
+        self.board_from_probe.map(|row| dot(row, d))
+    }
+
+    /// The cell over `uv_bounds` = [u0, u1, v0, v1] with radiance `radiance`.
+    pub fn cell(&self, radiance: [f64; 3], uv_bounds: [f64; 4]) -> Option<LightCell> {
+        let [u0, u1, v0, v1] = uv_bounds;
+        let (m_probe, solid_angle_sr) = cell_direction_integral(u0, u1, v0, v1);
+        let dir_probe = normalized(m_probe)?;
+        // The farthest point of a lat-long cell from an interior direction is a corner
+        // (distance along a meridian or a parallel grows monotonically away from the
+        // nearest point); 1.25 is margin for the mean direction not being the centre.
+        let mut max_angle = 0.0f64;
+        for (u, v) in [(u0, v0), (u1, v0), (u0, v1), (u1, v1)] {
+            let corner = vilcap_scene::probe::direction_from_uv(u, v);
+            max_angle = max_angle.max(dot(corner, dir_probe).clamp(-1.0, 1.0).acos());
+        }
+        let horizon_sin = (1.25 * max_angle).min(0.5 * PI).sin();
+        Some(LightCell {
+            radiance,
+            uv_bounds,
+            dir_integral: self.to_board(m_probe),
+            dir: self.to_board(dir_probe),
+            solid_angle_sr,
+            horizon_sin,
+        })
+    }
+}
