@@ -42,6 +42,12 @@ pub fn for_error(e: &anyhow::Error) -> u8 {
         if cause.downcast_ref::<NotApplicable>().is_some() {
             return NOT_APPLICABLE;
         }
+        // A path that is not a run, or a run name that cannot be one: a bad argument.
+        if let Some(vilcap::records::RecordsError::NotARun { .. } | vilcap::records::RecordsError::InvalidName { .. }) =
+            cause.downcast_ref::<vilcap::records::RecordsError>()
+        {
+            return INVALID_INPUT;
+        }
     }
     FAILED
 }

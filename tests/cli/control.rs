@@ -115,3 +115,12 @@ fn stop_from_another_terminal_stops_the_capture_and_control_of_a_dead_run_is_ref
     let stderr = String::from_utf8(out.stderr).unwrap();
     assert!(stderr.contains("no process is running this run"), "{stderr}");
 }
+
+#[test]
+fn control_of_a_folder_that_is_not_a_run_is_a_bad_argument() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = vilcap_cmd(&tmp.path().join("runs"), &["stop", tmp.path().to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(stderr.contains("is not a run folder"), "{stderr}");
+}
