@@ -35,8 +35,9 @@ fn the_demo_compiles_to_ten_grid_and_two_adaptive_poses() {
     assert_eq!(t.steps, 12 * 10);
     assert!(!plan.keep_raw_frames, "a dry run drops raw frames by default");
     assert!(demo(false).keep_raw_frames, "a real capture keeps them");
-    // Pose results only: 12 × 160×120×3×4, plus (24 + 12 + 12 + 16) journal documents.
-    assert_eq!(t.disk_bytes, 12 * 160 * 120 * 3 * 4 + 64 * 2048);
+    // Pose results (12 × 160×120×3×4) and their previews (12 × 160×120×3), plus
+    // (24 + 12 + 12 + 16) journal documents.
+    assert_eq!(t.disk_bytes, 12 * 160 * 120 * 3 * 4 + 12 * 160 * 120 * 3 + 64 * 2048);
     assert_eq!(demo(false).totals.disk_bytes, t.disk_bytes + 24 * 160 * 120 * 4, "plus mono raw frames");
     let grid_pans: Vec<f64> = fixed_poses(&plan).iter().take(5).map(|p| p.view.pan_rad.to_degrees().round()).collect();
     assert_eq!(grid_pans, [-90.0, -45.0, 0.0, 45.0, 90.0], "stop is inclusive");

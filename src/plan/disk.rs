@@ -11,9 +11,11 @@ pub const JOURNAL_DOCUMENT_BYTES: u64 = 2048;
 const BYTES_PER_SAMPLE: u64 = 4;
 /// Pose results hold three planes: H, valid, variance.
 const POSE_RESULT_PLANES: u64 = 3;
+/// A pose's PNG preview, budgeted as uncompressed 8-bit RGB (an upper bound).
+const PREVIEW_BYTES_PER_PIXEL: u64 = 3;
 
-/// Bytes a run folder needs: raw frames (when kept), one pose result per pose and
-/// camera, and the journal (≈ one document per frame, per pose result, per pose, and
+/// Bytes a run folder needs: raw frames (when kept), one pose result and one preview
+/// per pose and camera, and the journal (≈ one document per frame, per pose result, per pose, and
 /// 16 for the run's own).
 pub fn disk_bytes(cameras: &[&CameraSpec], patterns: usize, poses: usize, keep_raw_frames: bool) -> u64 {
     let (poses, patterns) = (poses as u64, patterns as u64);
@@ -23,7 +25,7 @@ pub fn disk_bytes(cameras: &[&CameraSpec], patterns: usize, poses: usize, keep_r
         if keep_raw_frames {
             bytes = bytes.saturating_add(poses.saturating_mul(patterns).saturating_mul(pixels * channels(cam) * BYTES_PER_SAMPLE));
         }
-        bytes = bytes.saturating_add(poses.saturating_mul(pixels * POSE_RESULT_PLANES * BYTES_PER_SAMPLE));
+        bytes = bytes.saturating_add(poses.saturating_mul(pixels * (POSE_RESULT_PLANES * BYTES_PER_SAMPLE + PREVIEW_BYTES_PER_PIXEL)));
     }
     let frames = poses.saturating_mul(patterns).saturating_mul(cameras.len() as u64);
     let documents = frames.saturating_add(poses.saturating_mul(cameras.len() as u64)).saturating_add(poses).saturating_add(16);

@@ -6,6 +6,7 @@ pub mod error;
 pub mod exr_io;
 pub mod journal;
 pub mod manifest;
+pub mod preview;
 pub mod recover;
 pub mod run_dir;
 pub mod storage;
@@ -22,6 +23,7 @@ pub use exr_io::{
     ExrImage, EXR_FORMAT_VERSION,
 };
 pub use journal::{read_journal, truncate_uncommitted, Journal, JournalContents, TruncateReport};
+pub use preview::write_preview_png;
 pub use manifest::{read_manifest, write_manifest, Manifest, RunState, MANIFEST_FORMAT_VERSION};
 pub use recover::{recover, RecoverReport};
 pub use run_dir::{utc_now_string, RunDir};

@@ -175,6 +175,11 @@ impl RunDir {
         format!("{POSES_DIR}/pose-{pose_index:04}-{camera}.exr")
     }
 
+    /// `previews/pose-0003-cam0.png`: what a person looks at.
+    pub fn preview_rel_path(&self, pose_index: usize, camera: &str) -> String {
+        format!("previews/pose-{pose_index:04}-{camera}.png")
+    }
+
     pub fn abs(&self, rel: &str) -> PathBuf {
         self.path.join(rel)
     }

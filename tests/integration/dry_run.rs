@@ -20,6 +20,8 @@ fn the_demo_dry_run_completes_every_pose_and_its_schedule_matches_the_plan() {
     // Every pose's result was written, and the simulated rig ended safe.
     for i in 0..plan.totals.poses {
         assert!(result.run.abs(&result.run.pose_result_rel_path(i, "cam0")).exists(), "pose {i} result");
+        let preview = image::open(result.run.abs(&result.run.preview_rel_path(i, "cam0"))).unwrap().to_rgb8();
+        assert_eq!(preview.dimensions(), (160, 120), "pose {i} preview a person can look at");
     }
     let sim = result.sim.unwrap();
     assert!(sim.projector.state().blank);

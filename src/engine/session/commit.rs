@@ -25,6 +25,11 @@ impl Session {
                 &result.valid,
                 &result.variance,
             )?;
+            // A picture to look at beside the record; not a record itself.
+            let preview = self.run.abs(&self.run.preview_rel_path(pose.index, &camera));
+            if let Err(e) = write_preview_png(&*self.storage, &preview, result.width, result.height, &result.value, &result.valid) {
+                tracing::error!("pose {} preview: {e}", pose.index);
+            }
             events.push(EventDoc {
                 stream: "poses".into(),
                 seq_num: self.p.next_seq + events.len() as u64,

@@ -24,7 +24,7 @@ use crate::engine::state::{EngineEvent, EngineState, StateMachine};
 use crate::rig_state::{ApproachDirection, RigStateStore};
 use crate::plan::{approach_secs, expand_pose, pose_body_secs, MovePurpose, Plan, PlannedPose, Segment, Step, View};
 use crate::records::{
-    samples_sha256, utc_now_string, write_frame_exr, write_manifest, write_pose_result_exr, CheckpointDoc, ChoiceDoc,
+    samples_sha256, utc_now_string, write_frame_exr, write_manifest, write_pose_result_exr, write_preview_png, CheckpointDoc, ChoiceDoc,
     DescriptorDoc, Document, EventData, EventDoc, EventTimestamps, ExitStatus, FieldDescriptor, InterruptionDoc,
     InterruptionKind, Journal, Manifest, Provenance, RecordsError, RunDir, RunState, StartDoc, StopDoc, Storage,
     JOURNAL_FORMAT_VERSION, MANIFEST_FORMAT_VERSION,
