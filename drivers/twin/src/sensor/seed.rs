@@ -7,21 +7,10 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// The seed of one exposure: FNV-1a over the run seed, the site (the camera's name) and
-/// the exposure's start in clock nanoseconds. The same function as the plain simulator's
-/// `seed_for`, so both derive seeds the same way.
+/// The seed of one exposure: the run seed, the site (the camera's name) and the
+/// exposure's start in clock nanoseconds, derived as the plain simulator derives it.
 pub fn exposure_seed(run_seed: u64, site: &str, clock_nanos: u64) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for b in bytes {
-            h ^= *b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    eat(&run_seed.to_le_bytes());
-    eat(site.as_bytes());
-    eat(&clock_nanos.to_le_bytes());
-    h
+    vilcap_api::noise_seed(run_seed, site, clock_nanos)
 }
 
 /// The generator of one block of rows: the exposure's seed as the ChaCha key and the
