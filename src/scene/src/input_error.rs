@@ -189,10 +189,12 @@ fn classify_toml_error(e: &toml::de::Error, text: &str, file: &str) -> InputErro
     InputError::new(kind, file, format!("TOML: {message}")).at(location)
 }
 
+/// Unit words of every input file's keys (rig, sequence, calibration). A key is its stem
+/// plus one of these; an unknown key with a known key's stem is a unit fault.
 const UNIT_SUFFIXES: &[&str] = &[
     "_secs", "_ms", "_us", "_ns", "_s", "_sec", "_seconds", "_min", "_hours", "_deg", "_rad", "_deg_per_sec",
     "_rad_per_sec", "_deg_per_sec2", "_rad_per_sec2", "_db", "_m", "_mm", "_cm", "_bytes", "_mb", "_gb",
-    "_counts", "_hz", "_px",
+    "_counts", "_hz", "_px", "_electrons", "_electrons_per_count", "_counts_per_sec", "_rel",
 ];
 
 fn stem(key: &str) -> &str {
