@@ -5,6 +5,7 @@
 use crate::clock::Clock;
 use crate::lifecycle::Unconfigured;
 use crate::pan_tilt::{MotionStatus, MoveCommand, PanTilt, PanTiltPosition};
+use crate::camera::CameraRead;
 use crate::projector::ProjectorRead;
 use std::sync::Arc;
 
@@ -175,6 +176,101 @@ impl ProjectorSuite {
         let inactive = p.deactivate().map_err(|f| format!("deactivate: {}", f.error))?;
         if !inactive.is_blank() {
             return Err("an inactive projector still emits light".into());
+        }
+        inactive.finalize().map_err(|f| format!("finalize: {}", f.error))?;
+        Ok(())
+    }
+}
+
+/// What every camera must do, simulated or real: settings within its ranges and refused
+/// outside them, streaming, frames whose metadata says what was set, in order, timed on
+/// the clock, and a clean way down.
+pub struct CameraSuite {
+    pub clock: Arc<dyn Clock>,
+}
+
+impl CameraSuite {
+    /// Run every check on a fresh, unconfigured camera; the first failure is returned.
+    pub fn run(&self, device: Box<dyn crate::camera::Camera>) -> Result<(), String> {
+        use crate::camera::Roi;
+        let inactive = Unconfigured::new(device).configure().map_err(|f| format!("configure: {}", f.error))?;
+        let (width, height) = inactive.sensor_size();
+        if width == 0 || height == 0 {
+            return Err(format!("sensor size {width}x{height}"));
+        }
+        let (lo, hi) = inactive.exposure_range_secs();
+        if !(lo > 0.0 && hi >= lo) {
+            return Err(format!("exposure range [{lo}, {hi}] s"));
+        }
+        let formats = inactive.pixel_formats();
+        if formats.is_empty() {
+            return Err("no pixel format".into());
+        }
+        let mut cam = inactive.activate().map_err(|f| format!("activate: {}", f.error))?;
+        if cam.grab(1.0).is_ok() {
+            return Err("grabbed a frame without streaming".into());
+        }
+        let exposure_secs = (lo * 4.0).min(hi).max(lo);
+        cam.set_exposure_secs(exposure_secs).map_err(|e| format!("set_exposure_secs({exposure_secs}): {e}"))?;
+        match cam.set_exposure_secs(hi * 2.0 + 1.0) {
+            Err(e) if e.cause() == "limit" => {}
+            Err(e) => return Err(format!("an exposure above the range failed as {} ({e})", e.cause())),
+            Ok(()) => return Err("an exposure above the range was accepted".into()),
+        }
+        if cam.settings().exposure_secs != exposure_secs {
+            return Err("a refused exposure changed the setting".into());
+        }
+        let (gain_lo, gain_hi) = cam.gain_range_db();
+        match cam.set_gain_db(gain_hi + 1.0) {
+            Err(e) if e.cause() == "limit" => {}
+            other => return Err(format!("a gain above the range: {other:?}")),
+        }
+        cam.set_gain_db(gain_lo).map_err(|e| format!("set_gain_db({gain_lo}): {e}"))?;
+        cam.set_pixel_format(formats[0]).map_err(|e| format!("set_pixel_format({}): {e}", formats[0].name()))?;
+        let roi = Roi { x: 0, y: 0, width: width.div_ceil(4) * 2, height: height.div_ceil(4) * 2 };
+        cam.set_roi(roi).map_err(|e| format!("set_roi({roi:?}): {e}"))?;
+        if cam.set_roi(Roi { x: width, y: 0, width: 2, height: 2 }).is_ok() {
+            return Err("an ROI outside the sensor was accepted".into());
+        }
+        cam.start_stream().map_err(|e| format!("start_stream: {e}"))?;
+        if !cam.is_streaming() {
+            return Err("not streaming after start_stream".into());
+        }
+        let mut last_sequence = None;
+        for i in 0..3 {
+            let before = self.clock.now();
+            let frame = cam.grab(5.0).map_err(|e| format!("grab {i}: {e}"))?;
+            let m = &frame.meta;
+            if (m.width, m.height) != (roi.width, roi.height) {
+                return Err(format!("frame {i} is {}x{}, the ROI {}x{}", m.width, m.height, roi.width, roi.height));
+            }
+            let expected = (roi.width * roi.height) as usize * m.pixel_format.channels();
+            if frame.samples.len() != expected {
+                return Err(format!("frame {i} has {} samples, not {expected}", frame.samples.len()));
+            }
+            if m.exposure_secs != exposure_secs {
+                return Err(format!("frame {i} says exposure {} s, set {exposure_secs} s", m.exposure_secs));
+            }
+            if m.exposure_start < before || m.received < m.exposure_start {
+                return Err(format!("frame {i} timed {:?} → {:?}, grab began {before:?}", m.exposure_start, m.received));
+            }
+            if self.clock.now().secs_since(before) < exposure_secs * 0.999 {
+                return Err(format!("grab {i} took less clock time than its exposure"));
+            }
+            if let Some(prev) = last_sequence {
+                if m.sequence_number <= prev {
+                    return Err(format!("sequence number {} after {prev}", m.sequence_number));
+                }
+            }
+            last_sequence = Some(m.sequence_number);
+        }
+        cam.stop_stream().map_err(|e| format!("stop_stream: {e}"))?;
+        if cam.grab(1.0).is_ok() {
+            return Err("grabbed a frame after stop_stream".into());
+        }
+        let inactive = cam.deactivate().map_err(|f| format!("deactivate: {}", f.error))?;
+        if inactive.is_streaming() {
+            return Err("an inactive camera still streams".into());
         }
         inactive.finalize().map_err(|f| format!("finalize: {}", f.error))?;
         Ok(())

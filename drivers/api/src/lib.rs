@@ -14,6 +14,7 @@ pub mod lifecycle;
 pub mod noise_seed;
 pub mod pan_tilt;
 pub mod projector;
+pub mod sim_control;
 pub mod tracker;
 pub mod transport;
 
@@ -25,5 +26,6 @@ pub use noise_seed::noise_seed;
 pub use lifecycle::{Active, DeviceInfo, Inactive, Lifecycle, LifecycleState, TransitionFailed, Unconfigured};
 pub use pan_tilt::{move_duration_secs, trapezoid_duration_secs, trapezoid_position_rad, AxisLimits, MotionStatus, MoveCommand, PanTilt, PanTiltLimits, PanTiltPosition, PanTiltRead};
 pub use projector::{FrameContent, Presentation, PresentationSource, Projector, ProjectorFrame, ProjectorRead};
+pub use sim_control::{SimCameraControl, SimCameraHandle, SimCameraState};
 pub use tracker::{BoardPose, FiducialTracker};
 pub use transport::{Logged, Transport, WireLog};

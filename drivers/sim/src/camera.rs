@@ -10,38 +10,30 @@ use rand_distr::{Distribution, Normal, Poisson};
 use std::sync::{Arc, Mutex, MutexGuard};
 use vilcap_api::{
     Camera, CameraRead, CameraSettings, Clock, DeviceError, DeviceInfo, DeviceResult, Frame, FrameMeta, Lifecycle,
-    LifecycleState, PixelFormat, Roi,
+    LifecycleState, PixelFormat, Roi, SimCameraControl, SimCameraHandle, SimCameraState,
 };
 use vilcap_scene::rig::{CameraSpec, SimulationSpec};
 
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimCameraState {
-    pub lifecycle: LifecycleState,
-    pub streaming: bool,
-    pub frames_grabbed: u64,
-    pub link_cut: bool,
-    /// Room light reaching every pixel, whatever the projector shows.
-    pub ambient_electrons_per_sec: f64,
-}
-
+/// The plain simulated camera's shared state: its handle is `PlainCameraHandle`.
 #[derive(Clone)]
-pub struct SimCameraHandle {
+pub struct PlainCameraHandle {
     inner: Arc<Mutex<SimCameraState>>,
 }
 
-impl SimCameraHandle {
+impl PlainCameraHandle {
     fn lock(&self) -> MutexGuard<'_, SimCameraState> {
         self.inner.lock().unwrap_or_else(|p| p.into_inner())
     }
-    pub fn state(&self) -> SimCameraState {
+}
+
+impl SimCameraControl for PlainCameraHandle {
+    fn state(&self) -> SimCameraState {
         self.lock().clone()
     }
-    /// Cut or restore the link (a pulled cable): calls fail as transport errors.
-    pub fn cut_link(&self, cut: bool) {
+    fn cut_link(&self, cut: bool) {
         self.lock().link_cut = cut;
     }
-    /// Switch room light on or off (an ambient-light suspender's condition).
-    pub fn set_ambient_electrons_per_sec(&self, rate: f64) {
+    fn set_ambient_electrons_per_sec(&self, rate: f64) {
         self.lock().ambient_electrons_per_sec = rate.max(0.0);
     }
 }
@@ -52,7 +44,7 @@ pub struct SimCamera {
     settings: CameraSettings,
     world: SimWorld,
     clock: Arc<dyn Clock>,
-    handle: SimCameraHandle,
+    handle: PlainCameraHandle,
 }
 
 /// Light of a black projector, as a fraction of white (the black level lights the
@@ -80,12 +72,12 @@ impl SimCamera {
             settings,
             world,
             clock,
-            handle: SimCameraHandle { inner: Arc::new(Mutex::new(state)) },
+            handle: PlainCameraHandle { inner: Arc::new(Mutex::new(state)) },
         }
     }
 
     pub fn handle(&self) -> SimCameraHandle {
-        self.handle.clone()
+        SimCameraHandle(Arc::new(self.handle.clone()))
     }
 
     fn link(&self) -> DeviceResult<MutexGuard<'_, SimCameraState>> {
@@ -281,5 +273,22 @@ impl Camera for SimCamera {
             },
             samples,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::build_sim_rig;
+    use vilcap_api::compliance::CameraSuite;
+    use vilcap_api::{PanTiltPosition, VirtualClock};
+
+    #[test]
+    fn the_plain_simulator_passes_the_camera_compliance_suite() {
+        let clock: Arc<dyn Clock> = Arc::new(VirtualClock::new());
+        let rig = vilcap_scene::RigFile::parse(include_str!("../../../calibration/sim/rig.toml"), "rig.toml").unwrap();
+        let sim = build_sim_rig(&rig, 1, PanTiltPosition { pan_rad: 0.0, tilt_rad: 0.0 }, clock.clone());
+        let camera = sim.cameras.into_iter().next().unwrap();
+        CameraSuite { clock }.run(camera).unwrap();
     }
 }

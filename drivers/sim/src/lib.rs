@@ -13,7 +13,8 @@ mod projector;
 mod rig;
 mod world;
 
-pub use camera::{SimCamera, SimCameraHandle};
+pub use camera::{PlainCameraHandle, SimCamera};
+pub use vilcap_api::{SimCameraHandle, SimCameraState};
 pub use pan_tilt::{SimPanTilt, SimPanTiltHandle, SimPanTiltState};
 pub use projector::{SimProjector, SimProjectorHandle};
 pub use rig::{build_sim_rig, default_physics, rig_limits, SimDevices, SimHandles};

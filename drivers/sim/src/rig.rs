@@ -1,11 +1,11 @@
 //! Build the plain simulated devices a rig file names, coupled into one world.
 
-use crate::camera::{SimCamera, SimCameraHandle};
+use crate::camera::SimCamera;
 use crate::pan_tilt::{SimPanTilt, SimPanTiltHandle};
 use crate::projector::{SimProjector, SimProjectorHandle};
 use crate::world::SimWorld;
 use std::sync::Arc;
-use vilcap_api::{AxisLimits, Camera, Clock, PanTilt, PanTiltLimits, PanTiltPosition, Projector};
+use vilcap_api::{SimCameraHandle, AxisLimits, Camera, Clock, PanTilt, PanTiltLimits, PanTiltPosition, Projector};
 use vilcap_scene::rig::{RigFile, SimulationSpec};
 
 pub struct SimDevices {
