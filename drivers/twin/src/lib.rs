@@ -7,6 +7,8 @@
 //! - `ground_truth`: the object under a probe as a distant light (full, or restricted to a
 //!   direction mask), with the reference figures it is judged by.
 
+pub mod devices;
 pub mod geometry;
 pub mod ground_truth;
+pub mod rig;
 pub mod sensor;
