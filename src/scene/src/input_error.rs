@@ -194,7 +194,8 @@ fn classify_toml_error(e: &toml::de::Error, text: &str, file: &str) -> InputErro
 const UNIT_SUFFIXES: &[&str] = &[
     "_secs", "_ms", "_us", "_ns", "_s", "_sec", "_seconds", "_min", "_hours", "_deg", "_rad", "_deg_per_sec",
     "_rad_per_sec", "_deg_per_sec2", "_rad_per_sec2", "_db", "_m", "_mm", "_cm", "_bytes", "_mb", "_gb",
-    "_counts", "_hz", "_px", "_electrons", "_electrons_per_count", "_counts_per_sec", "_rel",
+    "_counts", "_hz", "_px", "_electrons", "_electrons_per_count", "_counts_per_sec", "_rel", "_fraction",
+    "_fraction_per_hour",
 ];
 
 fn stem(key: &str) -> &str {

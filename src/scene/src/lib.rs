@@ -14,3 +14,5 @@ pub mod calibration;
 pub mod material;
 pub mod mesh;
 pub mod probe;
+pub mod world;
+pub mod export;

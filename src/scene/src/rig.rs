@@ -7,6 +7,7 @@
 
 use crate::hash::ContentHash;
 use crate::input_error::{find_key, parse_toml, InputError, InputErrorKind};
+use crate::world::{check_values, World, WorldSpec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -28,6 +29,10 @@ pub struct RigFile {
     pub simulation: Option<SimulationSpec>,
     #[serde(default)]
     pub suspenders: Option<SuspendersSpec>,
+    /// The physical rig the digital twin renders (world/mod.rs); absent on real rigs.
+    /// Not serialised when absent, so a rig without it writes out as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<WorldSpec>,
 }
 
 /// Conditions that suspend a capture until they clear (besides a lost link or a
@@ -167,6 +172,8 @@ pub struct LoadedRig {
     pub rig_sha256: ContentHash,
     /// The file's text, as hashed: a run keeps a copy.
     pub text: String,
+    /// `[world]` resolved: the object's mesh loaded and the geometry checked.
+    pub world: Option<World>,
 }
 
 impl RigFile {
@@ -220,7 +227,7 @@ impl RigFile {
             return Err(fault(InputErrorKind::Contradiction, "pan_tilt", "park_pan_deg", "give both park_pan_deg and park_tilt_deg, or neither".into()));
         }
         let pr = &self.projector;
-        if pr.width_px == 0 || pr.height_px == 0 || !(pr.refresh_hz > 0.0) {
+        if pr.width_px == 0 || pr.height_px == 0 || pr.refresh_hz.is_nan() || pr.refresh_hz <= 0.0 {
             return Err(fault(InputErrorKind::InvalidValue, "projector", "width_px", "resolution and refresh must be positive".into()));
         }
         if self.cameras.is_empty() {
@@ -250,6 +257,9 @@ impl RigFile {
                 return Err(at("pixel_formats", InputErrorKind::MissingKey, "at least one pixel format".into()));
             }
         }
+        if let Some(world) = &self.world {
+            check_values(world, self, text, source)?;
+        }
         Ok(())
     }
 
@@ -270,17 +280,36 @@ impl LoadedRig {
             .map_err(|_| InputError::new(InputErrorKind::Syntax, &source, "rig file is not UTF-8"))?;
         let rig = RigFile::parse(&text, &source)?;
         let folder = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let loaded = LoadedRig { rig, source, folder: Some(folder), rig_sha256: ContentHash::of(&bytes), text: text.clone() };
+        let mut loaded =
+            LoadedRig { rig, source, folder: Some(folder), rig_sha256: ContentHash::of(&bytes), text: text.clone(), world: None };
         loaded.check_calibration(&text)?;
+        loaded.resolve_world()?;
         Ok(loaded)
     }
 
     /// A rig embedded in the binary, with its calibration given as bytes.
     pub fn from_embedded(name: &str, text: &str, calibration: &[u8]) -> Result<LoadedRig, InputError> {
         let rig = RigFile::parse(text, name)?;
-        let loaded = LoadedRig { rig, source: name.to_string(), folder: None, rig_sha256: ContentHash::of(text.as_bytes()), text: text.to_string() };
+        let mut loaded = LoadedRig {
+            rig,
+            source: name.to_string(),
+            folder: None,
+            rig_sha256: ContentHash::of(text.as_bytes()),
+            text: text.to_string(),
+            world: None,
+        };
         loaded.compare_calibration(text, &ContentHash::of(calibration))?;
+        loaded.resolve_world()?;
         Ok(loaded)
+    }
+
+    /// Load the world's object and check its geometry (after the values, which
+    /// `RigFile::parse` checked).
+    fn resolve_world(&mut self) -> Result<(), InputError> {
+        if let Some(spec) = &self.rig.world {
+            self.world = Some(World::resolve(spec, &self.rig, self.folder.as_deref(), &self.text, &self.source)?);
+        }
+        Ok(())
     }
 
     pub fn calibration_path(&self) -> Option<PathBuf> {

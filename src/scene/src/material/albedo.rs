@@ -35,7 +35,7 @@ pub struct AlbedoEstimate {
 pub fn directional_albedo(material: &Material, wo: [f64; 3], samples: usize) -> AlbedoEstimate {
     let none = AlbedoEstimate { albedo: [0.0; 3], error: [0.0; 3], samples: 0 };
     let Some(wo) = super::vec3::normalize(wo) else { return none };
-    if !(wo[2] > 0.0) {
+    if wo[2].is_nan() || wo[2] <= 0.0 {
         return none;
     }
     let m = ((samples.max(8) as f64 / 2.0).sqrt().ceil()) as usize;

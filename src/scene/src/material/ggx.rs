@@ -23,7 +23,7 @@ pub fn alpha_from_perceptual_roughness(roughness: f64) -> f64 {
 
 /// GGX D(h) for μ_h = n·h.
 pub fn ggx_d(alpha: f64, cos_nh: f64) -> f64 {
-    if !(cos_nh > 0.0) {
+    if cos_nh.is_nan() || cos_nh <= 0.0 {
         return 0.0;
     }
     let a2 = alpha * alpha;
@@ -33,7 +33,7 @@ pub fn ggx_d(alpha: f64, cos_nh: f64) -> f64 {
 
 /// Smith Λ for GGX at μ = n·ω; +∞ at or below the horizon (fully masked).
 pub fn ggx_lambda(alpha: f64, cos_n: f64) -> f64 {
-    if !(cos_n > 0.0) {
+    if cos_n.is_nan() || cos_n <= 0.0 {
         return f64::INFINITY;
     }
     let mu2 = cos_n * cos_n;

@@ -47,7 +47,7 @@ pub fn specular_albedo_parts(alpha: f64, cos_no: f64, n: usize) -> (f64, f64) {
             let h = sample_visible_normal(alpha, wo, u1, u2);
             let c = dot(wo, h);
             let wi = [0, 1, 2].map(|k| 2.0 * c * h[k] - wo[k]);
-            if !(wi[2] > 0.0) || !(c > 0.0) {
+            if wi[2].is_nan() || wi[2] <= 0.0 || c.is_nan() || c <= 0.0 {
                 continue;
             }
             // G2 / G1(ωo), written so that neither tiny factor is formed at grazing.

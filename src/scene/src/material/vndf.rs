@@ -50,7 +50,7 @@ pub fn radial_nodes(n: usize) -> impl Iterator<Item = (f64, f64)> {
 /// The density over ωi of reflecting `wo` about a sampled visible normal h:
 /// `G1(ωo) D(h) / (4 μo)` (the 1/(4 ωo·h) Jacobian cancels the ωo·h of D_ωo).
 pub fn reflected_pdf(alpha: f64, cos_no: f64, cos_nh: f64) -> f64 {
-    if !(cos_no > 0.0) {
+    if cos_no.is_nan() || cos_no <= 0.0 {
         return 0.0;
     }
     smith_g1(alpha, cos_no) * ggx_d(alpha, cos_nh) / (4.0 * cos_no)
