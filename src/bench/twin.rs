@@ -1,15 +1,24 @@
-//! The digital twin's figures that exist so far: the sensor's noise model on raw
-//! photosites, the furnace test of the ground-truth renderer, and the materials'
-//! directional albedo. The near-field rig figures join them with the rig renderer.
+//! The digital twin's figures: the sensor's noise model on raw photosites; the
+//! ground-truth renderer's furnace test, the materials' directional albedo, the probe
+//! convention seen in a mirrored sphere, the Reference mode's own integration error and
+//! the Preview mode's error and speed; the near-field rig renderer's checks.
 
 use crate::bench::figure::{Bound, Figure, Kind};
+use vilcap_twin::ground_truth as gt;
 
 /// Photosites per signal level (the issue asks for at least 10⁵).
 pub const NOISE_SAMPLES_PER_LEVEL: usize = 100_000;
 /// Furnace image size: enough object pixels to see the worst texel.
 pub const FURNACE_SIZE_PX: u32 = 48;
+/// The Preview figure's image (the issue: "a ground-truth view").
+pub const PREVIEW_TIMING_SIZE_PX: u32 = 512;
+/// Preview against Reference: the Reference render dominates, so a smaller image.
+pub const PREVIEW_ACCURACY_SIZE_PX: u32 = 128;
+/// The Reference mode's integration error: Reference at the default light grid against
+/// one twice as fine, pixel centres.
+pub const REFERENCE_ERROR_SIZE_PX: u32 = 48;
 
-pub fn figures(accuracy: bool, _timing: bool) -> Result<Vec<Figure>, String> {
+pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     let mut out = Vec::new();
     if accuracy {
         let noise = vilcap_twin::sensor::noise_variance_check(NOISE_SAMPLES_PER_LEVEL, 2024);
@@ -22,6 +31,16 @@ pub fn figures(accuracy: bool, _timing: bool) -> Result<Vec<Figure>, String> {
         let (max_albedo, quadrature_error) = vilcap_twin::ground_truth::max_albedo_check();
         out.push(Figure::new("max_albedo", max_albedo, "ratio", Bound::AtMost(1.0 + 1e-3), Kind::Accuracy));
         out.push(Figure::new("max_albedo_quadrature_error", quadrature_error, "ratio", Bound::Reported, Kind::Accuracy));
+        let convention = gt::probe_convention_offset_px().map_err(|e| e.to_string())?;
+        out.push(Figure::new("probe_convention_offset_px", convention.offset_px, "px", Bound::AtMost(0.5), Kind::Accuracy));
+        let reference = gt::ground_truth_reference_mc_rel_error(REFERENCE_ERROR_SIZE_PX, gt::DEFAULT_LIGHT_ROWS, 1).map_err(|e| e.to_string())?;
+        out.push(Figure::new("ground_truth_reference_mc_rel_error", reference.rel_error, "ratio", Bound::AtMost(0.002), Kind::Accuracy));
+        let preview = gt::ground_truth_preview_rel_error(PREVIEW_ACCURACY_SIZE_PX).map_err(|e| e.to_string())?;
+        out.push(Figure::new("ground_truth_preview_rel_error", preview.rel_error, "ratio", Bound::AtMost(0.01), Kind::Accuracy));
+    }
+    if timing {
+        let preview = gt::ground_truth_preview_secs(PREVIEW_TIMING_SIZE_PX).map_err(|e| e.to_string())?;
+        out.push(Figure::new("ground_truth_preview_secs", preview.preview_secs, "s", Bound::AtMost(1.0), Kind::Timing));
     }
     Ok(out)
 }

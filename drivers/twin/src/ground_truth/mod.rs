@@ -18,6 +18,14 @@
 //! The BRDF and visibility are taken at the cell's mean direction (one shadow ray per
 //! (sub-)cell). Deterministic: no random numbers except the seeded sub-pixel positions.
 //!
+//! Cost (why it is fast): bright cells are refined down to the probe's texels
+//! (importance; light_grid.rs), cells are grouped in clusters culled by the shading
+//! hemisphere (shade.rs), the BRDF's per-pixel factors are hoisted out of the cell loop
+//! (pixel_brdf.rs), and shadow rays are skipped where no triangle reaches above the
+//! tangent plane or into the direction's cone (occluders.rs). Figures: furnace.rs,
+//! albedo_check.rs, figures.rs (Preview, Reference error, probe convention in a mirrored
+//! sphere, mirror.rs); restricted references take a direction mask (mask.rs).
+//!
 //! For piecewise-constant radiance and a Lambertian BRDF the sum is exact up to the
 //! horizon cells, which is what the furnace figure checks.
 
@@ -26,20 +34,36 @@
 
 mod albedo_check;
 mod error;
+mod figures;
 mod furnace;
 mod light_grid;
+mod mask;
+mod mirror;
+mod occluders;
 mod options;
+mod pixel_brdf;
+mod preview;
 mod render;
 mod shade;
+mod shadow_maps;
 mod source;
 
+#[cfg(test)]
+mod figure_tests;
 #[cfg(test)]
 mod tests;
 
 pub use albedo_check::{max_albedo_check, max_albedo_check_with};
 pub use error::GroundTruthError;
+pub use figures::{
+    ground_truth_preview_rel_error, ground_truth_preview_secs, ground_truth_reference_mc_rel_error, mirror_point_m, preview_scene_camera,
+    preview_scene_material, preview_scene_probe, probe_convention_check_with, probe_convention_offset_px, rms_rel_difference, PreviewAccuracy,
+    PreviewTiming, ProbeConventionCheck, ReferenceError, CONVENTION_HOT_TEXEL,
+};
 pub use furnace::{furnace_check, furnace_check_with, FurnaceCheck, FurnaceSetup};
-pub use light_grid::{cell_direction_integral, LightCell, LightGrid, SPLIT};
+pub use light_grid::{cell_direction_integral, LightCell, LightCluster, LightGrid, Refinement, SPLIT};
+pub use mask::LatLongMask;
+pub use mirror::{MirrorReflectance, MirrorSphere};
 pub use options::{Image, RenderMode, RenderOptions, Surface, DEFAULT_LIGHT_ROWS, PREVIEW_LIGHT_ROWS};
-pub use render::{render_ground_truth, render_ground_truth_with_bvh};
+pub use render::{light_grid_for, render_ground_truth, render_ground_truth_scene, render_ground_truth_with_bvh, DirectionMask, GroundTruthScene};
 pub use source::{AnalyticSource, ProbeSource};

@@ -1,7 +1,5 @@
 //! What a ground-truth render is asked for, what it returns, and the surface it shades.
 
-use std::f64::consts::PI;
-
 use vilcap_scene::material::{Material, SpatialMaterial};
 
 /// Light-grid rows in Reference mode unless asked otherwise: 128 × 64 cells, about
@@ -12,9 +10,12 @@ pub const PREVIEW_LIGHT_ROWS: usize = 16;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RenderMode {
-    /// 32 × 16 light cells, horizon cells not split, one ray per pixel at its centre.
+    /// `PREVIEW_LIGHT_ROWS` base rows with bright cells refined (light_grid.rs,
+    /// `Refinement`: a sun keeps its own texels), horizon cells merged into one light
+    /// each (shade.rs), one ray per pixel at its centre.
     Preview,
-    /// `light_rows` rows, horizon cells split once (4 × 4), `samples_per_pixel` rays.
+    /// `light_rows` base rows, refined the same way, horizon cells split 4 × 4 with a
+    /// light per sub-cell, `samples_per_pixel` rays.
     Reference,
 }
 
@@ -44,8 +45,10 @@ pub struct Image {
     pub width: u32,
     pub height: u32,
     pub rgb: Vec<[f64; 3]>,
-    /// The camera ray through the pixel's centre hits the object.
+    /// The camera ray through the pixel's centre hits the object (first).
     pub object_mask: Vec<bool>,
+    /// The camera ray through the pixel's centre hits a mirrored sphere (first).
+    pub mirror_mask: Vec<bool>,
 }
 
 impl Image {
@@ -90,12 +93,14 @@ impl PointBrdf {
     /// f(ωi, ωo), cosine not included. The material is zero unless n·ωo > 0 as well; the
     /// Lambertian term only needs n·ωi > 0 (it does not depend on ωo, and the caller has
     /// already kept back faces out).
+    /// The slow path pixel_brdf.rs is tested against.
+    #[cfg(test)]
     pub(crate) fn eval(&self, n: [f64; 3], wi: [f64; 3], wo: [f64; 3]) -> [f64; 3] {
         match self {
             PointBrdf::Material(m) => m.eval(n, wi, wo),
             PointBrdf::Lambertian(rho) => {
                 if crate::geometry::vec3::dot(n, wi) > 0.0 {
-                    rho.map(|r| r / PI)
+                    rho.map(|r| r / std::f64::consts::PI)
                 } else {
                     [0.0; 3]
                 }

@@ -1,23 +1,45 @@
-//! `render_ground_truth`: camera rays, shading, and the split of the image into row
-//! blocks over `std::thread::scope`. Every pixel depends only on its own index and the
-//! seed, so any thread count gives the same image bit for bit.
+//! `render_ground_truth`: camera rays, shading, and the image cut into row blocks that
+//! worker threads (std::thread::scope) take from a shared counter. Every pixel depends
+//! only on its own index and the seed, so any thread count gives the same image bit
+//! for bit.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use vilcap_scene::mesh::Mesh;
 use vilcap_scene::probe::EnvRotation;
 
 use super::error::GroundTruthError;
-use super::light_grid::LightGrid;
+use super::light_grid::{LightGrid, Refinement};
+use super::mirror::MirrorSphere;
+use super::occluders::Occluders;
 use super::options::{Image, RenderMode, RenderOptions, Surface, PREVIEW_LIGHT_ROWS};
-use super::shade::Shader;
+use super::preview::PreviewShader;
+use super::shade::{Horizon, Scratch, Shader};
 use super::source::ProbeSource;
-use crate::geometry::{Bvh, Camera};
+use crate::geometry::{Bvh, Camera, Ray};
 
 /// Rows per work block: small enough to balance two to sixteen threads over a
 /// 64-row image, large enough that handing out blocks costs nothing.
 const BLOCK_ROWS: usize = 4;
 
-/// A block of rows: its first row, its pixels and its mask.
-type Block<'a> = (usize, &'a mut [[f64; 3]], &'a mut [bool]);
+/// Board-frame direction mask of the restricted reference: true = the rig lit it.
+pub type DirectionMask<'m> = &'m (dyn Fn([f64; 3]) -> bool + Sync);
+
+/// Everything a ground-truth render shows, in the board frame.
+#[derive(Clone, Copy)]
+pub struct GroundTruthScene<'a> {
+    pub bvh: &'a Bvh,
+    pub surface: Surface<'a>,
+    /// The distant light, in the probe frame.
+    pub probe: &'a (dyn ProbeSource + Sync),
+    /// R_env: board → probe.
+    pub env: &'a EnvRotation,
+    /// `None` = the full reference; `Some` keeps only the directions it allows.
+    pub mask: Option<DirectionMask<'a>>,
+    /// Mirrored spheres (mirror.rs), seen by camera rays only.
+    pub mirror_spheres: &'a [MirrorSphere],
+}
 
 /// Renders the object (`mesh`, board frame) under `probe` as a distant light seen
 /// through `camera` (its "world" is the board frame). `mask`, when given, keeps only
@@ -25,11 +47,11 @@ type Block<'a> = (usize, &'a mut [[f64; 3]], &'a mut [bool]);
 pub fn render_ground_truth(
     mesh: &Mesh,
     surface: Surface<'_>,
-    probe: &dyn ProbeSource,
+    probe: &(dyn ProbeSource + Sync),
     env: &EnvRotation,
     camera: &Camera,
     options: &RenderOptions,
-    mask: Option<&dyn Fn([f64; 3]) -> bool>,
+    mask: Option<DirectionMask<'_>>,
 ) -> Result<Image, GroundTruthError> {
     let bvh = Bvh::build(mesh)?;
     render_ground_truth_with_bvh(&bvh, surface, probe, env, camera, options, mask)
@@ -39,56 +61,103 @@ pub fn render_ground_truth(
 pub fn render_ground_truth_with_bvh(
     bvh: &Bvh,
     surface: Surface<'_>,
-    probe: &dyn ProbeSource,
+    probe: &(dyn ProbeSource + Sync),
     env: &EnvRotation,
     camera: &Camera,
     options: &RenderOptions,
-    mask: Option<&dyn Fn([f64; 3]) -> bool>,
+    mask: Option<DirectionMask<'_>>,
 ) -> Result<Image, GroundTruthError> {
-    check(options, &surface)?;
-    let (rows, split, spp) = match options.mode {
-        RenderMode::Preview => (PREVIEW_LIGHT_ROWS, false, 1),
-        RenderMode::Reference => (options.light_rows, true, options.samples_per_pixel),
+    let scene = GroundTruthScene { bvh, surface, probe, env, mask, mirror_spheres: &[] };
+    render_ground_truth_scene(&scene, camera, options)
+}
+
+/// The light grid a render in `options`' mode uses (public so that a caller can see
+/// what it was judged with: rows, cells, refinement).
+pub fn light_grid_for(scene: &GroundTruthScene<'_>, options: &RenderOptions) -> Result<LightGrid, GroundTruthError> {
+    let rows = match options.mode {
+        RenderMode::Preview => PREVIEW_LIGHT_ROWS,
+        RenderMode::Reference => options.light_rows,
     };
-    let mut grid = LightGrid::build(probe, env, rows, mask)?;
-    if split {
-        grid = grid.with_children();
-    }
-    let size_m = bvh.mesh().bounding_box().map_or(1.0, |b| b.diagonal_m()).max(f64::MIN_POSITIVE);
-    let shader = Shader { bvh, grid: &grid, surface, split, self_hit_m: 1e-9 * size_m };
-    let (w, h) = (camera.width_px as usize, camera.height_px as usize);
-    let mut rgb = vec![[0.0; 3]; w * h];
-    let mut object_mask = vec![false; w * h];
+    Ok(LightGrid::build_refined(scene.probe, scene.env, rows, Some(Refinement::default()), scene.mask)?.with_children())
+}
+
+/// Renders a whole [`GroundTruthScene`].
+pub fn render_ground_truth_scene(scene: &GroundTruthScene<'_>, camera: &Camera, options: &RenderOptions) -> Result<Image, GroundTruthError> {
+    check(options, &scene.surface)?;
+    let (horizon, spp) = match options.mode {
+        RenderMode::Preview => (Horizon::Merge, 1),
+        RenderMode::Reference => (Horizon::SplitEach, options.samples_per_pixel),
+    };
+    let grid = light_grid_for(scene, options)?;
+    let bvh = scene.bvh;
     let threads = match options.threads {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     };
-    // Round-robin blocks: thread t takes blocks t, t + threads, …
-    let mut work: Vec<Vec<Block<'_>>> = (0..threads).map(|_| Vec::new()).collect();
-    for (b, (px, mk)) in rgb.chunks_mut(BLOCK_ROWS * w).zip(object_mask.chunks_mut(BLOCK_ROWS * w)).enumerate() {
-        work[b % threads].push((b * BLOCK_ROWS, px, mk));
-    }
-    let seed = options.seed;
+    let occluders;
+    let shader = match options.mode {
+        RenderMode::Reference => {
+            let size_m = bvh.mesh().bounding_box().map_or(1.0, |b| b.diagonal_m()).max(f64::MIN_POSITIVE);
+            // Shadow rays ignore hits nearer than this (self-intersection at the
+            // origin): 1e-9 of the object's size, far below any feature, far above
+            // rounding.
+            occluders = Occluders::build(bvh.mesh(), 1e-9 * size_m);
+            AnyShader::Reference(Shader { bvh, occluders: &occluders, grid: &grid, surface: scene.surface, horizon })
+        }
+        RenderMode::Preview => AnyShader::Preview(PreviewShader::new(bvh, &grid, scene.surface, threads)),
+    };
+    let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+    let mut rgb = vec![[0.0; 3]; w * h];
+    let mut object_mask = vec![false; w * h];
+    let mut mirror_mask = vec![false; w * h];
+    let blocks: Vec<Mutex<Option<Block<'_>>>> = rgb
+        .chunks_mut(BLOCK_ROWS * w)
+        .zip(object_mask.chunks_mut(BLOCK_ROWS * w))
+        .zip(mirror_mask.chunks_mut(BLOCK_ROWS * w))
+        .enumerate()
+        .map(|(b, ((px, mk), mm))| Mutex::new(Some(Block { row0: b * BLOCK_ROWS, rgb: px, object: mk, mirror: mm })))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let tracer = Tracer { shader: &shader, scene, camera, spp, seed: options.seed };
     std::thread::scope(|scope| {
-        for blocks in work {
-            let shader = &shader;
-            scope.spawn(move || {
-                for (row0, px, mk) in blocks {
-                    for (k, (out, hit_mask)) in px.iter_mut().zip(mk.iter_mut()).enumerate() {
-                        let (row, col) = (row0 + k / w, k % w);
-                        (*out, *hit_mask) = pixel(shader, camera, col, row, spp, seed, (row * w + col) as u64);
+        for _ in 0..threads.min(blocks.len()).max(1) {
+            scope.spawn(|| {
+                let mut scratch = Scratch::default();
+                loop {
+                    let b = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(slot) = blocks.get(b) else { break };
+                    // Each block is taken exactly once; a poisoned lock (a panicking
+                    // sibling) leaves that block black rather than panicking here.
+                    let Some(block) = slot.lock().ok().and_then(|mut s| s.take()) else { continue };
+                    for (k, out) in block.rgb.iter_mut().enumerate() {
+                        let (row, col) = (block.row0 + k / w, k % w);
+                        let p = tracer.pixel(col, row, (row * w + col) as u64, &mut scratch);
+                        *out = p.radiance;
+                        block.object[k] = p.object;
+                        block.mirror[k] = p.mirror;
                     }
                 }
             });
         }
     });
-    Ok(Image { width: camera.width_px, height: camera.height_px, rgb, object_mask })
+    drop(blocks);
+    Ok(Image { width: camera.width_px, height: camera.height_px, rgb, object_mask, mirror_mask })
+}
+
+struct Block<'a> {
+    row0: usize,
+    rgb: &'a mut [[f64; 3]],
+    object: &'a mut [bool],
+    mirror: &'a mut [bool],
 }
 
 fn check(options: &RenderOptions, surface: &Surface<'_>) -> Result<(), GroundTruthError> {
     let bad = |name, value: String, reason: &str| Err(GroundTruthError::InvalidOption { name, value, reason: reason.into() });
     if options.mode == RenderMode::Reference && options.samples_per_pixel == 0 {
         return bad("samples_per_pixel", "0".into(), "at least one ray per pixel");
+    }
+    if options.samples_per_pixel > 65_536 {
+        return bad("samples_per_pixel", options.samples_per_pixel.to_string(), "more than 65 536 rays per pixel is a mistake");
     }
     if options.mode == RenderMode::Reference && options.light_rows == 0 {
         return bad("light_rows", "0".into(), "the light grid needs at least one row");
@@ -116,38 +185,129 @@ fn unit_interval(z: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// (radiance, centre ray hits) of pixel (col, row); its centre is at (col, row) in image
-/// coordinates (pixel centres at integers, as the calibration module has it).
-fn pixel(shader: &Shader<'_>, camera: &Camera, col: usize, row: usize, spp: u32, seed: u64, index: u64) -> ([f64; 3], bool) {
-    let trace = |x: f64, y: f64| -> Option<[f64; 3]> {
-        let ray = camera.ray_through_pixel(x, y).ok()?;
-        let hit = shader.bvh.closest_hit(&ray)?;
-        Some(shader.radiance(&hit, ray.dir.map(|d| -d)))
-    };
-    let (x, y) = (col as f64, row as f64);
-    let centre = trace(x, y);
-    if spp <= 1 {
-        return (centre.unwrap_or([0.0; 3]), centre.is_some());
+struct PixelResult {
+    radiance: [f64; 3],
+    object: bool,
+    mirror: bool,
+}
+
+/// What one camera sample hit.
+enum Seen {
+    Nothing,
+    Object([f64; 3]),
+    Mirror([f64; 3]),
+}
+
+/// Reference's exact shader (shade.rs) or Preview's fast one (preview.rs).
+enum AnyShader<'a> {
+    Reference(Shader<'a>),
+    Preview(PreviewShader<'a>),
+}
+
+impl AnyShader<'_> {
+    fn bvh(&self) -> &Bvh {
+        match self {
+            AnyShader::Reference(s) => s.bvh,
+            AnyShader::Preview(s) => s.bvh,
+        }
     }
-    // Latin hypercube: sample k in x-stratum k and y-stratum perm(k), jittered.
-    let n = spp as usize;
-    let base = hash(seed ^ hash(index));
-    let mut perm: Vec<usize> = (0..n).collect();
-    for i in (1..n).rev() {
-        let j = (hash(base ^ (i as u64).wrapping_mul(0x2545_F491_4F6C_DD1D)) % (i as u64 + 1)) as usize;
-        perm.swap(i, j);
+
+    fn radiance(&self, hit: &crate::geometry::Hit, wo: [f64; 3], scratch: &mut Scratch) -> [f64; 3] {
+        match self {
+            AnyShader::Reference(s) => s.radiance(hit, wo, scratch),
+            AnyShader::Preview(s) => {
+                let (rows, preview) = scratch.for_preview();
+                s.radiance(hit, wo, rows, preview)
+            }
+        }
     }
-    let mut sum = [0.0; 3];
-    for (k, &pk) in perm.iter().enumerate() {
-        let jx = unit_interval(hash(base ^ (2 * k as u64 + 1)));
-        let jy = unit_interval(hash(base ^ (2 * k as u64 + 2)));
-        let dx = (k as f64 + jx) / n as f64 - 0.5;
-        let dy = (pk as f64 + jy) / n as f64 - 0.5;
-        if let Some(l) = trace(x + dx, y + dy) {
+}
+
+struct Tracer<'a> {
+    shader: &'a AnyShader<'a>,
+    scene: &'a GroundTruthScene<'a>,
+    camera: &'a Camera,
+    spp: u32,
+    seed: u64,
+}
+
+impl Tracer<'_> {
+    /// The first thing along `ray`: the mesh or a mirror, whichever is nearer.
+    fn trace(&self, ray: &Ray, scratch: &mut Scratch, depth: u32) -> Seen {
+        let hit = self.shader.bvh().closest_hit(ray);
+        let mirror = self
+            .scene
+            .mirror_spheres
+            .iter()
+            .filter_map(|s| s.intersect(ray, 0.0).map(|t| (t, s)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match (hit, mirror) {
+            (Some(h), m) if m.is_none_or(|(t, _)| h.t_m <= t) => Seen::Object(self.shader.radiance(&h, ray.dir.map(|d| -d), scratch)),
+            (_, Some((t, sphere))) => {
+                let (x, r, f) = sphere.reflect(ray, t);
+                let Ok(reflected) = Ray::new(x, r) else { return Seen::Mirror([0.0; 3]) };
+                // A ray leaving the sphere outward cannot meet it again; the object (or
+                // another sphere, once) may be in the way.
+                let l = if depth < 2 {
+                    match self.trace(&Ray { origin_m: reflected.at(1e-9 * sphere.radius_m), ..reflected }, scratch, depth + 1) {
+                        Seen::Object(l) | Seen::Mirror(l) => l,
+                        Seen::Nothing => self.probe_radiance(r),
+                    }
+                } else {
+                    self.probe_radiance(r)
+                };
+                Seen::Mirror([0, 1, 2].map(|c| f[c] * l[c]))
+            }
+            _ => Seen::Nothing,
+        }
+    }
+
+    fn probe_radiance(&self, dir_board: [f64; 3]) -> [f64; 3] {
+        if self.scene.mask.is_some_and(|allowed| !allowed(dir_board)) {
+            return [0.0; 3];
+        }
+        self.scene.probe.radiance_toward(self.scene.env.to_probe(dir_board))
+    }
+
+    fn sample(&self, x: f64, y: f64, scratch: &mut Scratch) -> Seen {
+        match self.camera.ray_through_pixel(x, y) {
+            Ok(ray) => self.trace(&ray, scratch, 0),
+            Err(_) => Seen::Nothing,
+        }
+    }
+
+    /// Pixel (col, row); its centre is at (col, row) in image coordinates (pixel centres
+    /// at integers, as the calibration module has it).
+    fn pixel(&self, col: usize, row: usize, index: u64, scratch: &mut Scratch) -> PixelResult {
+        let (x, y) = (col as f64, row as f64);
+        let centre = self.sample(x, y, scratch);
+        let (object, mirror) = (matches!(centre, Seen::Object(_)), matches!(centre, Seen::Mirror(_)));
+        let value = |s: Seen| match s {
+            Seen::Object(l) | Seen::Mirror(l) => l,
+            Seen::Nothing => [0.0; 3],
+        };
+        if self.spp <= 1 {
+            return PixelResult { radiance: value(centre), object, mirror };
+        }
+        // Latin hypercube: sample k in x-stratum k and y-stratum perm(k), jittered.
+        let n = self.spp as usize;
+        let base = hash(self.seed ^ hash(index));
+        let mut perm: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            let j = (hash(base ^ (i as u64).wrapping_mul(0x2545_F491_4F6C_DD1D)) % (i as u64 + 1)) as usize;
+            perm.swap(i, j);
+        }
+        let mut sum = [0.0; 3];
+        for (k, &pk) in perm.iter().enumerate() {
+            let jx = unit_interval(hash(base ^ (2 * k as u64 + 1)));
+            let jy = unit_interval(hash(base ^ (2 * k as u64 + 2)));
+            let dx = (k as f64 + jx) / n as f64 - 0.5;
+            let dy = (pk as f64 + jy) / n as f64 - 0.5;
+            let l = value(self.sample(x + dx, y + dy, scratch));
             for c in 0..3 {
                 sum[c] += l[c];
             }
         }
+        PixelResult { radiance: sum.map(|s| s / n as f64), object, mirror }
     }
-    (sum.map(|s| s / n as f64), centre.is_some())
 }

@@ -1,64 +1,160 @@
-//! Outgoing radiance at one hit: the cell sum of mod.rs with horizon splitting and one
-//! shadow ray per (sub-)cell.
+//! Outgoing radiance at one hit: the cell sum of mod.rs, cluster by cluster.
+//!
+//! Per pixel, once: the BRDF's pixel-only factors (pixel_brdf.rs) and the shadow-ray
+//! context (occluders.rs). Per cluster: dropped when wholly below the shading horizon;
+//! when wholly above and (for a Lambertian surface) clear of every possible occluder,
+//! added as `k · n·Σ L M` in one step. Per cell: the exact projected solid angle n·M,
+//! the BRDF at the cell's mean direction, and a shadow ray only if the cell's
+//! direction can reach an occluder. Cells the horizon cuts:
+//! - Reference: each of the cell's 4 × 4 sub-cells as a cell of its own (those still
+//!   cut contribute max(0, n·M_sub), an error of about 0.35 δ² of E for sub-cells of δ
+//!   rad, tested by the furnace);
+//! - Preview: the sub-cells above the horizon merged into one light at their mean
+//!   direction with projected solid angle Σ max(0, n·M_sub) (one BRDF value and one
+//!   shadow ray instead of up to sixteen).
 
 use super::light_grid::{LightCell, LightGrid};
-use super::options::{PointBrdf, Surface};
-use crate::geometry::vec3::dot;
-use crate::geometry::{Bvh, Hit, Ray};
+use super::occluders::{Occluders, PointOccluders};
+use super::options::Surface;
+use super::pixel_brdf::{PixelBrdf, RowCache};
+use super::preview::PreviewScratch;
+use crate::geometry::vec3::{dot, normalized};
+use crate::geometry::{Bvh, Hit};
+
+/// How cells cut by the shading horizon are taken (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Horizon {
+    SplitEach,
+    Merge,
+}
 
 pub(crate) struct Shader<'a> {
     pub bvh: &'a Bvh,
+    pub occluders: &'a Occluders,
     pub grid: &'a LightGrid,
     pub surface: Surface<'a>,
-    /// Split horizon cells into the grid's children (Reference) or not (Preview).
-    pub split: bool,
-    /// Shadow rays ignore hits nearer than this (self-intersection at the origin):
-    /// 1e-9 of the object's size, far below any feature, far above rounding.
-    pub self_hit_m: f64,
+    pub horizon: Horizon,
+}
+
+/// What a worker thread keeps between pixels (no allocation per pixel).
+#[derive(Default)]
+pub(crate) struct Scratch {
+    rows: RowCache,
+    candidates: Vec<u32>,
+    preview: PreviewScratch,
+}
+
+impl Scratch {
+    /// What Preview's shader (preview.rs) uses of it.
+    pub(crate) fn for_preview(&mut self) -> (&mut RowCache, &mut PreviewScratch) {
+        (&mut self.rows, &mut self.preview)
+    }
+}
+
+struct PixelContext<'p> {
+    n: [f64; 3],
+    brdf: PixelBrdf<'p>,
+    occ: PointOccluders<'p>,
+}
+
+impl PixelContext<'_> {
+    /// Adds one light at unit `dir` with projected solid angle `projected_sr` (> 0).
+    #[inline]
+    fn add(&self, total: &mut [f64; 3], radiance: [f64; 3], dir: [f64; 3], projected_sr: f64, clear: bool) {
+        let f = self.brdf.eval(dir, dot(self.n, dir));
+        if f.iter().all(|&x| x == 0.0) {
+            return;
+        }
+        if !clear && self.occ.occluded(dir) {
+            return;
+        }
+        for ch in 0..3 {
+            total[ch] += radiance[ch] * f[ch] * projected_sr;
+        }
+    }
+
+    #[inline]
+    fn add_cell(&self, total: &mut [f64; 3], cell: &LightCell, clear: bool) {
+        let projected_sr = dot(self.n, cell.dir_integral);
+        if projected_sr > 0.0 {
+            self.add(total, cell.radiance, cell.dir, projected_sr, clear);
+        }
+    }
 }
 
 impl Shader<'_> {
     /// L_o toward `wo` (unit, from the surface to the eye). Zero for a back face.
-    pub fn radiance(&self, hit: &Hit, wo: [f64; 3]) -> [f64; 3] {
+    pub fn radiance(&self, hit: &Hit, wo: [f64; 3], scratch: &mut Scratch) -> [f64; 3] {
         if !hit.front_face {
             return [0.0; 3];
         }
-        let brdf = self.surface.at(hit.uv);
+        let n = hit.shading_normal;
+        let point = self.surface.at(hit.uv);
+        if matches!(point, super::options::PointBrdf::Material(_)) && !(dot(n, wo) > 0.0) {
+            // The material reflects nothing toward a direction below its shading horizon.
+            return [0.0; 3];
+        }
         let origin = self.bvh.shadow_origin(hit);
+        let Scratch { rows, candidates, .. } = scratch;
+        let ctx = PixelContext { n, brdf: PixelBrdf::new(&point, n, wo, rows), occ: self.occluders.for_point(origin, n, candidates) };
+        let lambertian = ctx.brdf.lambertian();
         let mut total = [0.0; 3];
-        for (i, cell) in self.grid.cells.iter().enumerate() {
-            self.add_cell(&mut total, i, cell, hit.shading_normal, wo, origin, &brdf, self.split);
+        for cluster in &self.grid.clusters {
+            let c = dot(n, cluster.axis);
+            let (above, below) = if cluster.cos_radius >= 0.0 { (c > cluster.sin_radius, c < -cluster.sin_radius) } else { (false, false) };
+            if below {
+                continue;
+            }
+            let clear = ctx.occ.cone_is_clear(cluster.axis, cluster.cos_radius, cluster.sin_radius);
+            if let (true, true, Some(k)) = (above, clear, lambertian) {
+                for ch in 0..3 {
+                    total[ch] += k[ch] * dot(n, cluster.radiance_dir_integral[ch]);
+                }
+                continue;
+            }
+            for index in cluster.start..cluster.end {
+                let cell = &self.grid.cells[index];
+                if above {
+                    ctx.add_cell(&mut total, cell, clear);
+                    continue;
+                }
+                let cd = dot(n, cell.dir);
+                if cd <= -cell.horizon_sin {
+                    continue;
+                }
+                if cd >= cell.horizon_sin {
+                    ctx.add_cell(&mut total, cell, clear);
+                    continue;
+                }
+                let subs = self.grid.children_of(index);
+                if subs.is_empty() {
+                    ctx.add_cell(&mut total, cell, clear);
+                    continue;
+                }
+                match self.horizon {
+                    Horizon::SplitEach => {
+                        for sub in subs {
+                            ctx.add_cell(&mut total, sub, clear);
+                        }
+                    }
+                    Horizon::Merge => {
+                        let (mut m, mut projected_sr) = ([0.0; 3], 0.0);
+                        for sub in subs {
+                            let p = dot(n, sub.dir_integral);
+                            if p > 0.0 {
+                                projected_sr += p;
+                                for (mk, dk) in m.iter_mut().zip(sub.dir_integral) {
+                                    *mk += dk;
+                                }
+                            }
+                        }
+                        if let (true, Some(dir)) = (projected_sr > 0.0, normalized(m)) {
+                            ctx.add(&mut total, cell.radiance, dir, projected_sr, clear);
+                        }
+                    }
+                }
+            }
         }
         total
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn add_cell(&self, total: &mut [f64; 3], index: usize, cell: &LightCell, n: [f64; 3], wo: [f64; 3], origin: [f64; 3], brdf: &PointBrdf, split: bool) {
-        let c = dot(n, cell.dir);
-        if c <= -cell.horizon_sin {
-            return;
-        }
-        let projected_sr = dot(n, cell.dir_integral);
-        if c < cell.horizon_sin && split {
-            for sub in self.grid.children_of(index) {
-                self.add_cell(total, 0, sub, n, wo, origin, brdf, false);
-            }
-            return;
-        }
-        // Wholly above the horizon: n·∫ω dω is exact. Cut at the last level: clamped.
-        if !(projected_sr > 0.0) {
-            return;
-        }
-        let f = brdf.eval(n, cell.dir, wo);
-        if f.iter().all(|&x| x == 0.0) {
-            return;
-        }
-        let Ok(ray) = Ray::new(origin, cell.dir) else { return };
-        if self.bvh.occluded_between(&ray, self.self_hit_m, f64::INFINITY) {
-            return;
-        }
-        for ch in 0..3 {
-            total[ch] += cell.radiance[ch] * f[ch] * projected_sr;
-        }
     }
 }

@@ -10,6 +10,15 @@ pub trait ProbeSource {
     fn native_rows(&self) -> Option<usize>;
     /// Solid-angle-weighted average radiance over u ∈ [u0, u1), v ∈ [v0, v1).
     fn cell_average(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> [f64; 3];
+    /// Radiance toward probe-frame direction `d_probe` (what a mirror shows). The
+    /// default reads a vanishing cell at the direction, which for a texel grid is the
+    /// texel it falls in.
+    fn radiance_toward(&self, d_probe: [f64; 3]) -> [f64; 3] {
+        let Some((u, v)) = vilcap_scene::probe::uv_from_direction(d_probe) else { return [0.0; 3] };
+        let (v0, v1) = if v >= 1.0 { (1.0 - 1e-12, 1.0) } else { (v, (v + 1e-12).min(1.0)) };
+        let (u0, u1) = if u + 1e-12 >= 1.0 { (1.0 - 1e-12, 1.0) } else { (u, u + 1e-12) };
+        self.cell_average(u0, u1, v0, v1)
+    }
 }
 
 /// A lat-long probe's texels are taken as the average radiance over their footprint
@@ -19,6 +28,16 @@ pub trait ProbeSource {
 impl ProbeSource for LatLongProbe {
     fn native_rows(&self) -> Option<usize> {
         Some(self.height())
+    }
+
+    /// The texel the direction falls in (texel (row, col) covers u ∈ [col/w, (col+1)/w),
+    /// v ∈ [row/h, (row+1)/h); v = 1 belongs to the last row).
+    fn radiance_toward(&self, d_probe: [f64; 3]) -> [f64; 3] {
+        let Some((u, v)) = vilcap_scene::probe::uv_from_direction(d_probe) else { return [0.0; 3] };
+        let (w, h) = (self.width(), self.height());
+        let col = ((u * w as f64).floor() as usize).min(w - 1);
+        let row = ((v * h as f64).floor() as usize).min(h - 1);
+        self.rgb()[row * w + col].map(f64::from)
     }
 
     fn cell_average(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> [f64; 3] {
@@ -60,11 +79,15 @@ impl ProbeSource for LatLongProbe {
 
 /// An analytic probe as a source: each cell averaged by a 4 × 4 midpoint rule over
 /// sub-cells (their exact solid angles, the radiance at each sub-cell's mean direction).
-pub struct AnalyticSource<'a>(pub &'a dyn AnalyticProbe);
+pub struct AnalyticSource<'a>(pub &'a (dyn AnalyticProbe + Sync));
 
 impl ProbeSource for AnalyticSource<'_> {
     fn native_rows(&self) -> Option<usize> {
         None
+    }
+
+    fn radiance_toward(&self, d_probe: [f64; 3]) -> [f64; 3] {
+        self.0.radiance(d_probe)
     }
 
     fn cell_average(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> [f64; 3] {

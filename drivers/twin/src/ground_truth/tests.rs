@@ -130,7 +130,7 @@ fn a_mask_restricts_the_light() {
     let cam = camera(16);
     let o = RenderOptions { light_rows: 16, ..RenderOptions::default() };
     let surface = Surface::Lambertian { albedo: [0.5; 3] };
-    let run = |mask: Option<&dyn Fn([f64; 3]) -> bool>| {
+    let run = |mask: Option<DirectionMask<'_>>| {
         render_ground_truth(&mesh, surface, &AnalyticSource(&probe), &EnvRotation::default(), &cam, &o, mask).unwrap()
     };
     let full = run(None);
