@@ -1,0 +1,14 @@
+//! The shared incremental surface-light-field core (seed chapters 3 and 4, with the
+//! corrections in the last section of `image-formation.md`).
+//!
+//! - `svd`: Brand's online SVD in `f32` with a working rank of `2r`, Gram–Schmidt twice
+//!   per update, periodic re-orthonormalisation, and imputation of missing entries
+//!   through the pseudo-inverse of the known rows (the seed's `(U₊S)⁻¹` is not an
+//!   inverse: `U₊` is not orthogonal).
+//! - `wls`: incremental weighted least squares per surface point — linear and quadratic
+//!   bases, Wendland weights, partition-of-unity evaluation normalised after
+//!   interpolation, centre layouts (grid, concentric disk, jittered), hierarchical and
+//!   adaptive quadtree construction.
+
+pub mod svd;
+pub mod wls;
