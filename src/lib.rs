@@ -12,3 +12,4 @@ pub mod real_devices;
 pub mod records;
 pub mod rig_state;
 pub mod runner;
+pub mod twin_devices;

@@ -1,0 +1,373 @@
+//! The camera render: per camera pixel, the mean radiance over the pixel (linear camera
+//! RGB, relative units). Each pixel is split into s × s strata; a stratum's centre (or a
+//! seeded jittered point in it) is traced: the object and board are shaded by the
+//! near-field sum (shade.rs), the screen shows L_s of the projector pixel there,
+//! occluders and the room are black, and the mirror sphere is integrated over its
+//! reflected footprint (mirror.rs) on a finer grid of cells.
+//!
+//! Frames of one pose share everything geometric: `PoseCache` holds, per pixel, its
+//! shading points and mirror maps; a frame then only builds its emitter tree and sums.
+//! Rows are split over threads; every pixel is computed alone and records are merged in
+//! row order, so the result does not depend on the thread count.
+//!
+//! Optical PSF (optional, Gaussian σ px): the object/board/screen image is convolved
+//! with the pixel-integrated Gaussian; the mirror's cells are splatted from their
+//! sub-pixel light positions with the Gaussian integrated over each pixel box, so a
+//! spot far smaller than a pixel keeps its sub-pixel centroid.
+
+use nalgebra::Isometry3;
+
+use super::emitters::EmitterTree;
+use super::error::{invalid, RigError};
+use super::mirror::{integrate, mirror_term, MirrorTerm};
+use super::prepared::PreparedRig;
+use super::radiance::ScreenRadiance;
+use super::scene::{PoseScene, PrimaryHit, ShadePoint};
+use super::shade::{shade_fast, shade_reference};
+use super::vecm::{gauss_mass, mix64, unit_from};
+use crate::geometry::Camera;
+
+/// Options of the fast render.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigRenderOptions {
+    /// s: s × s strata per pixel for object, board and screen.
+    pub samples_per_axis: u32,
+    /// Jitter each stratum's point (seeded) instead of its centre.
+    pub jitter: bool,
+    /// Cells per pixel axis on the mirror sphere.
+    pub mirror_cells_per_axis: u32,
+    /// Barnes–Hut opening angle θ (node radius / distance) for smooth transport.
+    pub opening_angle_rad: f64,
+    /// Inside a GGX lobe the opening angle is this fraction of α (if smaller than θ).
+    pub lobe_opening_fraction: f64,
+    pub psf_sigma_px: Option<f64>,
+    /// 0: all available cores.
+    pub threads: usize,
+    pub seed: u64,
+}
+
+impl Default for RigRenderOptions {
+    fn default() -> Self {
+        RigRenderOptions { samples_per_axis: 1, jitter: false, mirror_cells_per_axis: 4, opening_angle_rad: 0.04, lobe_opening_fraction: 0.16, psf_sigma_px: None, threads: 0, seed: 1 }
+    }
+}
+
+/// How surface points are shaded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShadeMode {
+    Fast,
+    /// Every lit pixel with s × s sub-samples over its footprint.
+    Reference { emitter_sub_samples: u32 },
+}
+
+/// A rendered camera image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigImage {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub radiance_rel: Vec<[f64; 3]>,
+    /// Pixels whose centre sees the object.
+    pub object_mask: Vec<bool>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Term {
+    Shade(ShadePoint),
+    Screen(Option<u32>),
+    Mirror(MirrorTerm, [f64; 2]),
+}
+
+/// Everything of one (camera, pose) that no frame changes.
+pub struct PoseCache<'a> {
+    rig: &'a PreparedRig,
+    world_from_board: Isometry3<f64>,
+    camera: Camera,
+    options: RigRenderOptions,
+    /// Per row: (pixel column, weight, term).
+    rows: Vec<Vec<(u32, f64, Term)>>,
+    object_mask: Vec<bool>,
+}
+
+pub(crate) fn thread_count(t: usize) -> usize {
+    if t > 0 {
+        t
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    }
+}
+
+/// `f(row)` for every row, rows interleaved over threads, results in row order.
+pub(crate) fn par_rows<T: Send>(rows: u32, threads: usize, f: impl Fn(u32) -> T + Sync) -> Vec<T> {
+    let n = thread_count(threads).min(rows.max(1) as usize);
+    let mut out: Vec<Option<T>> = (0..rows).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..n)
+            .map(|t| {
+                let f = &f;
+                s.spawn(move || (t as u32..rows).step_by(n).map(|r| (r, f(r))).collect::<Vec<_>>())
+            })
+            .collect();
+        for h in handles {
+            // A panicking worker is a bug in this module; re-raise it on the caller.
+            for (r, v) in h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)) {
+                out[r as usize] = Some(v);
+            }
+        }
+    });
+    out.into_iter().map(|v| v.expect("every row computed")).collect()
+}
+
+fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
+    if o.samples_per_axis == 0 || o.samples_per_axis > 64 {
+        return Err(invalid("samples_per_axis", o.samples_per_axis, "must be in 1..=64"));
+    }
+    if o.mirror_cells_per_axis == 0 || o.mirror_cells_per_axis > 64 {
+        return Err(invalid("mirror_cells_per_axis", o.mirror_cells_per_axis, "must be in 1..=64"));
+    }
+    if !(o.opening_angle_rad >= 0.0 && o.opening_angle_rad < 1.0) {
+        return Err(invalid("opening_angle_rad", o.opening_angle_rad, "must be in [0, 1)"));
+    }
+    if !(o.lobe_opening_fraction > 0.0 && o.lobe_opening_fraction < 1.0) {
+        return Err(invalid("lobe_opening_fraction", o.lobe_opening_fraction, "must be in (0, 1)"));
+    }
+    if let Some(s) = o.psf_sigma_px {
+        if !(s > 0.0 && s <= 50.0) {
+            return Err(invalid("psf_sigma_px", s, "must be in (0, 50]"));
+        }
+    }
+    Ok(())
+}
+
+impl PreparedRig {
+    pub(crate) fn pose_scene(&self, world_from_board: &Isometry3<f64>) -> PoseScene<'_> {
+        let size = self.world.object.as_ref().and_then(|o| o.mesh.bounding_box()).map_or(1.0, |b| b.diagonal_m());
+        let boxes = self.world.occluders();
+        let mut occluder_spheres: Vec<([f64; 3], f64)> = boxes.iter().map(|b| (super::vecm::point(&b.world_from_box, [0.0; 3]), super::vecm::norm(b.half_extents_m))).collect();
+        if let Some(s) = &self.world.mirror_sphere {
+            occluder_spheres.push((s.centre_m, s.radius_m));
+        }
+        if let Some(b) = &self.world.board {
+            let c = super::vecm::point(&(world_from_board * b.board_from_plane), [0.0; 3]);
+            occluder_spheres.push((c, (b.half_width_m.powi(2) + b.half_height_m.powi(2)).sqrt()));
+        }
+        PoseScene { world: &self.world, bvh: self.bvh.as_ref(), world_from_board: *world_from_board, boxes, self_hit_m: 1e-9 * size, occluder_spheres }
+    }
+
+    /// The frame-independent part of rendering camera `camera` at `world_from_board`.
+    pub fn prepare_pose(&self, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<PoseCache<'_>, RigError> {
+        check_options(options)?;
+        if !world_from_board.to_homogeneous().iter().all(|v| v.is_finite()) {
+            return Err(invalid("world_from_board", "non-finite", "pose must be finite"));
+        }
+        let cam = self.world.cameras.get(camera).ok_or_else(|| invalid("camera", camera, format!("the rig has {} cameras", self.world.cameras.len())))?.pinhole.clone();
+        let scene = self.pose_scene(world_from_board);
+        let (s, mc) = (options.samples_per_axis, options.mirror_cells_per_axis);
+        let built = par_rows(cam.height_px, options.threads, |y| {
+            let mut terms = Vec::new();
+            let mut mask = Vec::with_capacity(cam.width_px as usize);
+            for x in 0..cam.width_px {
+                let centre_hit = cam.ray_through_pixel(x as f64, y as f64).map(|r| scene.primary(r.origin_m, r.dir));
+                mask.push(matches!(centre_hit, Ok(PrimaryHit::Object(_))));
+                for j in 0..s {
+                    for i in 0..s {
+                        let (jx, jy) = if options.jitter {
+                            let h = mix64(options.seed ^ mix64(((y as u64) << 32 | x as u64) ^ mix64((j * s + i) as u64)));
+                            (unit_from(h), unit_from(mix64(h)))
+                        } else {
+                            (0.5, 0.5)
+                        };
+                        let px = x as f64 - 0.5 + (i as f64 + jx) / s as f64;
+                        let py = y as f64 - 0.5 + (j as f64 + jy) / s as f64;
+                        let Ok(ray) = cam.ray_through_pixel(px, py) else { continue };
+                        let w = 1.0 / (s * s) as f64;
+                        match scene.primary(ray.origin_m, ray.dir) {
+                            PrimaryHit::Object(sp) | PrimaryHit::Board(sp) => terms.push((x, w, Term::Shade(sp))),
+                            PrimaryHit::Screen { point_m, panel } => terms.push((x, w, Term::Screen(self.screen_pixel(point_m, panel)))),
+                            // Mirror strata are replaced by the finer mirror cells below.
+                            PrimaryHit::Sphere { .. } | PrimaryHit::Dark => {}
+                        }
+                    }
+                }
+                if self.world.mirror_sphere.is_some() {
+                    for j in 0..mc {
+                        for i in 0..mc {
+                            let x0 = x as f64 - 0.5 + i as f64 / mc as f64;
+                            let y0 = y as f64 - 0.5 + j as f64 / mc as f64;
+                            let (x1, y1) = (x0 + 1.0 / mc as f64, y0 + 1.0 / mc as f64);
+                            let c = [0.5 * (x0 + x1), 0.5 * (y0 + y1)];
+                            let Ok(ray) = cam.ray_through_pixel(c[0], c[1]) else { continue };
+                            if let PrimaryHit::Sphere { point_m, normal, dir } = scene.primary(ray.origin_m, ray.dir) {
+                                let term = mirror_term(&scene, &cam, [x0, y0, x1, y1], &self.footprints, (&point_m, &normal, &dir));
+                                terms.push((x, 1.0 / (mc * mc) as f64, Term::Mirror(term, c)));
+                            }
+                        }
+                    }
+                }
+            }
+            (terms, mask)
+        });
+        let mut rows = Vec::with_capacity(built.len());
+        let mut object_mask = Vec::with_capacity((cam.width_px * cam.height_px) as usize);
+        for (t, m) in built {
+            rows.push(t);
+            object_mask.extend(m);
+        }
+        Ok(PoseCache { rig: self, world_from_board: *world_from_board, camera: cam, options: options.clone(), rows, object_mask })
+    }
+
+    /// The projector pixel whose footprint a screen point lies in.
+    fn screen_pixel(&self, point_m: [f64; 3], panel: usize) -> Option<u32> {
+        let uv = self.world.projector.pinhole.project(point_m)?;
+        let (x, y) = (uv[0].round(), uv[1].round());
+        let (w, h) = (self.footprints.width_px, self.footprints.height_px);
+        if !(x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64) {
+            return None;
+        }
+        let (x, y) = (x as u32, y as u32);
+        self.footprints.at(x, y).filter(|f| f.panel as usize == panel).map(|_| y * w + x)
+    }
+
+    /// Fast render of one frame (prepare_pose + render_frame).
+    pub fn render(&self, camera: usize, world_from_board: &Isometry3<f64>, screen: &ScreenRadiance, options: &RigRenderOptions) -> Result<RigImage, RigError> {
+        self.prepare_pose(camera, world_from_board, options)?.render_frame(screen)
+    }
+
+    /// The reference: same camera samples (`options`), brute-force near-field sums.
+    pub fn render_reference(&self, camera: usize, world_from_board: &Isometry3<f64>, screen: &ScreenRadiance, options: &RigRenderOptions, emitter_sub_samples: u32) -> Result<RigImage, RigError> {
+        if emitter_sub_samples == 0 || emitter_sub_samples > 32 {
+            return Err(invalid("emitter_sub_samples", emitter_sub_samples, "must be in 1..=32"));
+        }
+        self.prepare_pose(camera, world_from_board, options)?.render_with(screen, ShadeMode::Reference { emitter_sub_samples })
+    }
+}
+
+impl PoseCache<'_> {
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    pub fn shading_point_count(&self) -> usize {
+        self.rows.iter().flatten().filter(|t| matches!(t.2, Term::Shade(_))).count()
+    }
+
+    pub fn render_frame(&self, screen: &ScreenRadiance) -> Result<RigImage, RigError> {
+        self.render_with(screen, ShadeMode::Fast)
+    }
+
+    pub fn render_with(&self, screen: &ScreenRadiance, mode: ShadeMode) -> Result<RigImage, RigError> {
+        let fp = &self.rig.footprints;
+        if (screen.width_px(), screen.height_px()) != (fp.width_px, fp.height_px) || screen.radiance_rel.len() != fp.pixels.len() {
+            return Err(RigError::Size { what: "screen radiance", got_w: screen.width_px(), got_h: screen.height_px(), want_w: fp.width_px, want_h: fp.height_px });
+        }
+        let tree = matches!(mode, ShadeMode::Fast).then(|| EmitterTree::build(screen));
+        let scene = self.rig.pose_scene(&self.world_from_board);
+        let (w, h) = (self.camera.width_px, self.camera.height_px);
+        let psf = self.options.psf_sigma_px;
+        let (theta, lobe) = (self.options.opening_angle_rad, self.options.lobe_opening_fraction);
+        let rows = par_rows(h, self.options.threads, |y| {
+            let mut row = vec![[0.0; 3]; w as usize];
+            let mut records: Vec<([f64; 2], [f64; 3])> = Vec::new();
+            for (x, weight, term) in &self.rows[y as usize] {
+                let px = &mut row[*x as usize];
+                match term {
+                    Term::Shade(sp) => {
+                        let l = match (&tree, mode) {
+                            (Some(t), _) => shade_fast(&scene, t, sp, theta, lobe),
+                            (None, ShadeMode::Reference { emitter_sub_samples }) => shade_reference(&scene, screen, sp, emitter_sub_samples),
+                            (None, ShadeMode::Fast) => [0.0; 3],
+                        };
+                        for c in 0..3 {
+                            px[c] += weight * l[c];
+                        }
+                    }
+                    Term::Screen(Some(i)) => {
+                        let l = screen.radiance_rel[*i as usize];
+                        for c in 0..3 {
+                            px[c] += weight * l[c];
+                        }
+                    }
+                    Term::Screen(None) => {}
+                    Term::Mirror(m, centre) => {
+                        let (v, at) = integrate(m, screen);
+                        let v = v.map(|c| c * weight);
+                        if psf.is_some() {
+                            records.push((at.unwrap_or(*centre), v));
+                        } else {
+                            for c in 0..3 {
+                                px[c] += v[c];
+                            }
+                        }
+                    }
+                }
+            }
+            (row, records)
+        });
+        let mut image: Vec<[f64; 3]> = Vec::with_capacity((w * h) as usize);
+        let mut records = Vec::new();
+        for (r, rec) in rows {
+            image.extend(r);
+            records.extend(rec);
+        }
+        if let Some(sigma) = psf {
+            image = convolve(&image, w, h, sigma);
+            for (at, v) in records {
+                splat(&mut image, w, h, at, v, sigma);
+            }
+        }
+        Ok(RigImage { width_px: w, height_px: h, radiance_rel: image, object_mask: self.object_mask.clone() })
+    }
+}
+
+fn psf_radius(sigma: f64) -> i64 {
+    (4.0 * sigma).ceil() as i64 + 1
+}
+
+/// Separable convolution with the pixel-integrated Gaussian (zero outside the image).
+fn convolve(image: &[[f64; 3]], w: u32, h: u32, sigma: f64) -> Vec<[f64; 3]> {
+    let r = psf_radius(sigma);
+    let k: Vec<f64> = (-r..=r).map(|i| gauss_mass(i as f64 - 0.5, i as f64 + 0.5, sigma)).collect();
+    let ks: f64 = k.iter().sum();
+    let k: Vec<f64> = k.iter().map(|v| v / ks).collect();
+    let (w, h) = (w as i64, h as i64);
+    let pass = |src: &[[f64; 3]], horizontal: bool| {
+        let mut out = vec![[0.0; 3]; src.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let mut acc = [0.0; 3];
+                for (t, kv) in k.iter().enumerate() {
+                    let o = t as i64 - r;
+                    let (xx, yy) = if horizontal { (x + o, y) } else { (x, y + o) };
+                    if xx >= 0 && xx < w && yy >= 0 && yy < h {
+                        let v = src[(yy * w + xx) as usize];
+                        for c in 0..3 {
+                            acc[c] += kv * v[c];
+                        }
+                    }
+                }
+                out[(y * w + x) as usize] = acc;
+            }
+        }
+        out
+    };
+    pass(&pass(image, true), false)
+}
+
+/// Adds `v` spread by the Gaussian centred at `at`, integrated over each pixel box.
+fn splat(image: &mut [[f64; 3]], w: u32, h: u32, at: [f64; 2], v: [f64; 3], sigma: f64) {
+    let r = psf_radius(sigma);
+    let (cx, cy) = (at[0].round() as i64, at[1].round() as i64);
+    let wx: Vec<f64> = (cx - r..=cx + r).map(|i| gauss_mass(i as f64 - 0.5 - at[0], i as f64 + 0.5 - at[0], sigma)).collect();
+    let wy: Vec<f64> = (cy - r..=cy + r).map(|j| gauss_mass(j as f64 - 0.5 - at[1], j as f64 + 0.5 - at[1], sigma)).collect();
+    let norm = wx.iter().sum::<f64>() * wy.iter().sum::<f64>();
+    for (a, j) in (cy - r..=cy + r).enumerate() {
+        for (b, i) in (cx - r..=cx + r).enumerate() {
+            if i >= 0 && j >= 0 && i < w as i64 && j < h as i64 {
+                let k = wx[b] * wy[a] / norm;
+                let px = &mut image[(j * w as i64 + i) as usize];
+                for c in 0..3 {
+                    px[c] += k * v[c];
+                }
+            }
+        }
+    }
+}
