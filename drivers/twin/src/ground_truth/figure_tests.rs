@@ -188,3 +188,43 @@ fn figures_at_bench_size() {
     eprintln!("reference error: {e:?} in {:?}", t.elapsed());
     eprintln!("convention: {:?}", probe_convention_offset_px().unwrap());
 }
+
+#[test]
+fn shadow_maps_agree_with_shadow_rays_away_from_grazing_light() {
+    use super::shadow_maps::{DimScratch, ShadowMaps};
+    // The torus's inner side is shadowed well above grazing incidence.
+    let mesh = torus(0.04, 0.015, 64, 32);
+    let bvh = Bvh::build(&mesh).unwrap();
+    let size_m = mesh.bounding_box().unwrap().diagonal_m();
+    let dirs = fibonacci(300);
+    // Every fifth direction also gets a fine, filtered map.
+    let bright: Vec<bool> = (0..dirs.len()).map(|j| j % 5 == 0).collect();
+    let maps = ShadowMaps::build(&mesh, &dirs, &bright, 2);
+    let cam = Camera::look_at(24, 24, 0.6, [0.05, -0.06, 0.12], [0.0; 3], [0.0, 0.0, 1.0]).unwrap();
+    let (mut checked, mut wrong, mut shadowed) = (0usize, 0.0f64, 0usize);
+    let (mut vis, mut scratch) = (Vec::new(), DimScratch::default());
+    let weight = vec![1.0f32; dirs.len()];
+    for row in 0..24 {
+        for col in 0..24 {
+            let Some(hit) = bvh.closest_hit(&cam.ray_through_pixel(col as f64, row as f64).unwrap()) else { continue };
+            let origin = bvh.shadow_origin(&hit);
+            let c = maps.centre_m();
+            let q = [0, 1, 2].map(|k| (origin[k] - c[k]) as f32);
+            maps.cell_visibility(q, hit.geometric_normal.map(|x| x as f32), &weight, &mut vis, &mut scratch);
+            for (j, &d) in dirs.iter().enumerate() {
+                // Away from grazing incidence, where the maps' bias is small.
+                if dot(d, hit.shading_normal) < 0.3 || dot(d, hit.geometric_normal) < 0.3 {
+                    continue;
+                }
+                let blocked = bvh.occluded_between(&Ray::new(origin, d).unwrap(), 1e-9 * size_m, f64::INFINITY);
+                checked += 1;
+                shadowed += usize::from(blocked);
+                wrong += (f64::from(vis[j]) - if blocked { 0.0 } else { 1.0 }).abs();
+            }
+        }
+    }
+    eprintln!("{checked} rays, {shadowed} shadowed, mean |V_map − V_ray| {}", wrong / checked as f64);
+    assert!(checked > 10_000 && shadowed > 300, "the test must see shadows: {checked}, {shadowed}");
+    // Only rays near a shadow edge (within a texel) may differ.
+    assert!(wrong / (checked as f64) < 0.01, "{wrong} of {checked}");
+}

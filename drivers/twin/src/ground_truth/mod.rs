@@ -22,7 +22,10 @@
 //! (importance; light_grid.rs), cells are grouped in clusters culled by the shading
 //! hemisphere (shade.rs), the BRDF's per-pixel factors are hoisted out of the cell loop
 //! (pixel_brdf.rs), and shadow rays are skipped where no triangle reaches above the
-//! tangent plane or into the direction's cone (occluders.rs). Figures: furnace.rs,
+//! tangent plane or into the direction's cone (occluders.rs). Preview instead takes
+//! visibility from one orthographic depth map per light cell, rasterised once per
+//! render (shadow_maps.rs), and runs its light loop in f32 over arrays (preview.rs);
+//! Reference is untouched by it. Figures: furnace.rs,
 //! albedo_check.rs, figures.rs (Preview, Reference error, probe convention in a mirrored
 //! sphere, mirror.rs); restricted references take a direction mask (mask.rs).
 //!

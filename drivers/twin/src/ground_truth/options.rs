@@ -12,7 +12,8 @@ pub const PREVIEW_LIGHT_ROWS: usize = 16;
 pub enum RenderMode {
     /// `PREVIEW_LIGHT_ROWS` base rows with bright cells refined (light_grid.rs,
     /// `Refinement`: a sun keeps its own texels), horizon cells merged into one light
-    /// each (shade.rs), one ray per pixel at its centre.
+    /// each, one ray per pixel at its centre; visibility from a shadow map per cell
+    /// (shadow_maps.rs) and the light loop in f32 (preview.rs).
     Preview,
     /// `light_rows` base rows, refined the same way, horizon cells split 4 × 4 with a
     /// light per sub-cell, `samples_per_pixel` rays.

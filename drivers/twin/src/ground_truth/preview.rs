@@ -2,7 +2,8 @@
 //! (shadow_maps.rs) and the light loop in f32 over a structure of arrays.
 //!
 //! Per pixel, three passes over the lights:
-//! 1. gather (scalar, culled by clusters as in shade.rs): every cell wholly above the
+//! 1. gather (n·ω̂ and n·M of every cell in one vectorised pass, then a scalar pass
+//!    that keeps what is above the horizon): every cell wholly above the
 //!    shading horizon is a light at its mean direction with projected solid angle
 //!    n·M; a cell the horizon cuts is its 4 × 4 sub-cells above the horizon merged into
 //!    one light at their mean direction with Σ max(0, n·M_sub) (shade.rs's `Merge`);
@@ -23,7 +24,7 @@
 use super::light_grid::{LightGrid, SPLIT};
 use super::options::{PointBrdf, Surface};
 use super::pixel_brdf::{FineRow, MaterialF32, PixelBrdf, RowCache, FINE_NODES};
-use super::shadow_maps::ShadowMaps;
+use super::shadow_maps::{DimScratch, ShadowMaps};
 use crate::geometry::vec3::dot;
 use crate::geometry::{Bvh, Hit};
 
@@ -34,19 +35,20 @@ const MU_FLOOR: f32 = 1e-6;
 /// shadow map (shadow_maps.rs): the sun's texels, not the sky.
 const BRIGHT_FLUX_RATIO: f64 = 2.0;
 
-#[derive(Debug, Clone, Copy)]
-struct CellF32 {
-    dir: [f32; 3],
-    dir_integral: [f32; 3],
-    radiance: [f32; 3],
-    horizon_sin: f32,
+/// The grid's cells in f32, one array per quantity (the per-pixel pass over them is
+/// vectorised).
+#[derive(Default)]
+struct CellsF32 {
+    dir: [Vec<f32>; 3],
+    dir_integral: [Vec<f32>; 3],
+    radiance: [Vec<f32>; 3],
+    horizon_sin: Vec<f32>,
 }
 
 pub(crate) struct PreviewShader<'a> {
     pub bvh: &'a Bvh,
-    grid: &'a LightGrid,
     surface: Surface<'a>,
-    cells: Vec<CellF32>,
+    cells: CellsF32,
     /// Per cell, the sub-cells' ∫ω dω by axis (x, y, z rows); empty without children.
     children: Vec<[[f32; SUBS]; 3]>,
     maps: ShadowMaps,
@@ -57,36 +59,49 @@ pub(crate) struct PreviewShader<'a> {
 pub(crate) struct PreviewScratch {
     fine: FineRow,
     lights: Lights,
+    dim: DimScratch,
+    visibility: Vec<f32>,
+    /// Per cell: n·ω̂ and n·M.
+    cos: Vec<f32>,
+    projected: Vec<f32>,
 }
 
-/// The gathered lights of one pixel, as a structure of arrays.
+/// The lights of one pixel, as a structure of arrays indexed by cell (a cell below
+/// the horizon has `projected_sr` 0; a cut cell the merged direction).
 #[derive(Default)]
 struct Lights {
     dir: [Vec<f32>; 3],
     projected_sr: Vec<f32>,
     radiance: [Vec<f32>; 3],
-    map: Vec<u32>,
     /// c_l of the module doc, per channel.
     out: [Vec<f32>; 3],
+    /// The cell count.
+    len: usize,
 }
 
 impl Lights {
-    fn clear(&mut self) {
-        for v in self.dir.iter_mut().chain(self.radiance.iter_mut()) {
-            v.clear();
+    /// One light per cell of `cells`, every one dark (`projected_sr` 0), at the
+    /// cell's direction with its radiance.
+    fn reset(&mut self, cells: &CellsF32) {
+        let count = cells.horizon_sin.len();
+        for k in 0..3 {
+            self.dir[k].clear();
+            self.dir[k].extend_from_slice(&cells.dir[k]);
+            self.radiance[k].clear();
+            self.radiance[k].extend_from_slice(&cells.radiance[k]);
+            self.out[k].resize(count, 0.0);
         }
         self.projected_sr.clear();
-        self.map.clear();
+        self.projected_sr.resize(count, 0.0);
+        self.len = count;
     }
 
     #[inline]
-    fn push(&mut self, dir: [f32; 3], projected_sr: f32, radiance: [f32; 3], map: usize) {
-        for k in 0..3 {
-            self.dir[k].push(dir[k]);
-            self.radiance[k].push(radiance[k]);
+    fn set(&mut self, i: usize, dir: [f32; 3], projected_sr: f32) {
+        for (axis, d) in self.dir.iter_mut().zip(dir) {
+            axis[i] = d;
         }
-        self.projected_sr.push(projected_sr);
-        self.map.push(map as u32);
+        self.projected_sr[i] = projected_sr;
     }
 }
 
@@ -102,11 +117,15 @@ fn to_f32(v: [f64; 3]) -> [f32; 3] {
 impl<'a> PreviewShader<'a> {
     /// Converts the grid and rasterises one shadow map per cell on `threads` workers.
     pub fn new(bvh: &'a Bvh, grid: &'a LightGrid, surface: Surface<'a>, threads: usize) -> PreviewShader<'a> {
-        let cells: Vec<CellF32> = grid
-            .cells
-            .iter()
-            .map(|c| CellF32 { dir: to_f32(c.dir), dir_integral: to_f32(c.dir_integral), radiance: to_f32(c.radiance), horizon_sin: c.horizon_sin as f32 })
-            .collect();
+        let mut cells = CellsF32::default();
+        for c in &grid.cells {
+            for k in 0..3 {
+                cells.dir[k].push(c.dir[k] as f32);
+                cells.dir_integral[k].push(c.dir_integral[k] as f32);
+                cells.radiance[k].push(c.radiance[k] as f32);
+            }
+            cells.horizon_sin.push(c.horizon_sin as f32);
+        }
         let children = if grid.children.len() == grid.cells.len() * SUBS {
             (0..grid.cells.len())
                 .map(|i| {
@@ -122,9 +141,8 @@ impl<'a> PreviewShader<'a> {
         let mean_flux = grid.cells.iter().map(flux).sum::<f64>() / (2 * grid.rows * grid.rows).max(1) as f64;
         let bright: Vec<bool> = grid.cells.iter().map(|c| flux(c) > BRIGHT_FLUX_RATIO * mean_flux).collect();
         let dirs: Vec<[f64; 3]> = grid.cells.iter().map(|c| c.dir).collect();
-        eprintln!("DEBUG bright {} of {}", bright.iter().filter(|&&b| b).count(), bright.len());
         let maps = ShadowMaps::build(bvh.mesh(), &dirs, &bright, threads);
-        PreviewShader { bvh, grid, surface, cells, children, maps }
+        PreviewShader { bvh, surface, cells, children, maps }
     }
 
     /// L_o toward `wo` (unit, from the surface to the eye). Zero for a back face.
@@ -138,8 +156,8 @@ impl<'a> PreviewShader<'a> {
             // The material reflects nothing toward a direction below its shading horizon.
             return [0.0; 3];
         }
-        let PreviewScratch { fine, lights } = scratch;
-        self.gather(n, lights);
+        let PreviewScratch { fine, lights, dim, visibility, cos, projected } = scratch;
+        self.gather(n, lights, cos, projected);
         match PixelBrdf::new(&point, n, wo, rows) {
             PixelBrdf::Lambertian(k) => lambertian(to_f32(k), lights),
             PixelBrdf::Material(m) => {
@@ -151,69 +169,74 @@ impl<'a> PreviewShader<'a> {
         let c = self.maps.centre_m();
         let q = [0, 1, 2].map(|k| (origin[k] - c[k]) as f32);
         let ng = to_f32(hit.geometric_normal);
-        let mut total = [0.0f32; 3];
+        self.maps.cell_visibility(q, ng, &lights.projected_sr, visibility, dim);
+        let len = lights.len;
         let [r, g, b] = &lights.out;
-        for (((&map, &cr), &cg), &cb) in lights.map.iter().zip(r).zip(g).zip(b) {
-            if cr == 0.0 && cg == 0.0 && cb == 0.0 {
-                continue;
+        let (r, g, b, v) = (&r[..len], &g[..len], &b[..len], &visibility[..len]);
+        // Lane-wise partial sums, so that the sum vectorises.
+        const LANES: usize = 8;
+        let mut acc = [[0.0f32; LANES]; 3];
+        let whole = len - len % LANES;
+        for base in (0..whole).step_by(LANES) {
+            let [ar, ag, ab] = &mut acc;
+            for (l, ((sr, sg), sb)) in ar.iter_mut().zip(ag.iter_mut()).zip(ab.iter_mut()).enumerate() {
+                let i = base + l;
+                *sr += v[i] * r[i];
+                *sg += v[i] * g[i];
+                *sb += v[i] * b[i];
             }
-            let v = self.maps.visibility(map as usize, q, ng);
-            if v > 0.0 {
-                total[0] += v * cr;
-                total[1] += v * cg;
-                total[2] += v * cb;
-            }
+        }
+        let mut total = acc.map(|a| a.iter().sum::<f32>());
+        for i in whole..len {
+            total[0] += v[i] * r[i];
+            total[1] += v[i] * g[i];
+            total[2] += v[i] * b[i];
         }
         total.map(f64::from)
     }
 
     /// Pass 1 of the module doc.
-    fn gather(&self, n64: [f64; 3], lights: &mut Lights) {
-        lights.clear();
+    fn gather(&self, n64: [f64; 3], lights: &mut Lights, cos: &mut Vec<f32>, projected: &mut Vec<f32>) {
         let n = to_f32(n64);
-        for cluster in &self.grid.clusters {
-            let c = dot(n64, cluster.axis);
-            let (above, below) = if cluster.cos_radius >= 0.0 { (c > cluster.sin_radius, c < -cluster.sin_radius) } else { (false, false) };
-            if below {
+        let cells = &self.cells;
+        let count = cells.horizon_sin.len();
+        lights.reset(cells);
+        let [dx, dy, dz] = &cells.dir;
+        let [mx, my, mz] = &cells.dir_integral;
+        // n·ω̂ and n·M of every cell in one branch-free pass (the compiler vectorises it).
+        cos.clear();
+        cos.extend(dx.iter().zip(dy).zip(dz).map(|((x, y), z)| n[0] * x + n[1] * y + n[2] * z));
+        projected.clear();
+        projected.extend(mx.iter().zip(my).zip(mz).map(|((x, y), z)| n[0] * x + n[1] * y + n[2] * z));
+        let (cos, projected, hs) = (&cos[..count], &projected[..count], &cells.horizon_sin[..count]);
+        for i in 0..count {
+            let (cd, p) = (cos[i], projected[i]);
+            if cd <= -hs[i] {
                 continue;
             }
-            for index in cluster.start..cluster.end {
-                let cell = &self.cells[index];
-                let cd = dot32(n, cell.dir);
-                if above || cd >= cell.horizon_sin {
-                    let p = dot32(n, cell.dir_integral);
-                    if p > 0.0 {
-                        lights.push(cell.dir, p, cell.radiance, index);
-                    }
-                    continue;
+            let subs = if cd >= hs[i] { None } else { self.children.get(i) };
+            let Some(subs) = subs else {
+                // Wholly above the horizon (or cut, with no sub-cells): n·M is exact
+                // (or its clamp is the best there is).
+                lights.projected_sr[i] = p.max(0.0);
+                continue;
+            };
+            // Lane-wise partial sums (independent lanes vectorise; a float reduction
+            // in one accumulator would not).
+            let (mut proj, mut m) = ([0.0f32; SUBS], [[0.0f32; SUBS]; 3]);
+            for s in 0..SUBS {
+                let p = n[0] * subs[0][s] + n[1] * subs[1][s] + n[2] * subs[2][s];
+                let on = if p > 0.0 { 1.0 } else { 0.0 };
+                proj[s] = p * on;
+                for k in 0..3 {
+                    m[k][s] = subs[k][s] * on;
                 }
-                if cd <= -cell.horizon_sin {
-                    continue;
-                }
-                let Some(subs) = self.children.get(index) else {
-                    let p = dot32(n, cell.dir_integral);
-                    if p > 0.0 {
-                        lights.push(cell.dir, p, cell.radiance, index);
-                    }
-                    continue;
-                };
-                // Lane-wise partial sums (independent lanes vectorise; a float reduction
-                // in one accumulator would not).
-                let (mut proj, mut m) = ([0.0f32; SUBS], [[0.0f32; SUBS]; 3]);
-                for s in 0..SUBS {
-                    let p = n[0] * subs[0][s] + n[1] * subs[1][s] + n[2] * subs[2][s];
-                    let on = if p > 0.0 { 1.0 } else { 0.0 };
-                    proj[s] = p * on;
-                    for k in 0..3 {
-                        m[k][s] = subs[k][s] * on;
-                    }
-                }
-                let projected_sr: f32 = proj.iter().sum();
-                let m = m.map(|row| row.iter().sum::<f32>());
-                let len = dot32(m, m).sqrt();
-                if projected_sr > 0.0 && len > 0.0 {
-                    lights.push(m.map(|x| x / len), projected_sr, cell.radiance, index);
-                }
+            }
+            let projected_sr: f32 = proj.iter().sum();
+            let m = m.map(|row| row.iter().sum::<f32>());
+            let len = dot32(m, m).sqrt();
+            if projected_sr > 0.0 && len > 0.0 {
+                lights.set(i, m.map(|x| x / len), projected_sr);
             }
         }
     }
@@ -221,12 +244,11 @@ impl<'a> PreviewShader<'a> {
 
 /// Pass 2 for f = ρ/π.
 fn lambertian(k: [f32; 3], lights: &mut Lights) {
-    let len = lights.projected_sr.len();
-    for ch in 0..3 {
-        let out = &mut lights.out[ch];
-        out.clear();
-        out.extend(lights.radiance[ch].iter().zip(&lights.projected_sr).map(|(l, p)| k[ch] * l * p));
-        out.truncate(len);
+    let len = lights.len;
+    for ((out, radiance), k) in lights.out.iter_mut().zip(&lights.radiance).zip(k) {
+        for ((o, l), p) in out[..len].iter_mut().zip(&radiance[..len]).zip(&lights.projected_sr[..len]) {
+            *o = k * l * p;
+        }
     }
 }
 
@@ -237,11 +259,7 @@ fn lambertian(k: [f32; 3], lights: &mut Lights) {
 /// f_c = k_c (1 − clamp(F0_c A + B, 0, 1)) + (F0_c + (1 − F0_c)(1 − c)⁵) · D(n·h) G2 / (4 μi μo)
 /// ```
 fn material(p: &MaterialF32, row: &[[f32; 2]; FINE_NODES], lights: &mut Lights) {
-    let len = lights.projected_sr.len();
-    for out in lights.out.iter_mut() {
-        out.clear();
-        out.resize(len, 0.0);
-    }
+    let len = lights.len;
     let [dx, dy, dz] = &lights.dir;
     let (dx, dy, dz) = (&dx[..len], &dy[..len], &dz[..len]);
     let [lr, lg, lb] = &lights.radiance;

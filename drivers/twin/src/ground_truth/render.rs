@@ -22,6 +22,11 @@ use crate::geometry::{Bvh, Camera, Ray};
 /// Rows per work block: small enough to balance two to sixteen threads over a
 /// 64-row image, large enough that handing out blocks costs nothing.
 const BLOCK_ROWS: usize = 4;
+/// Rows per work block in Preview, whose images are larger: its pixels read shadow
+/// maps, and a tile of neighbouring pixels (`TILE_COLS` wide, a block high) reads the
+/// same few texels of each map while they are in cache.
+const PREVIEW_BLOCK_ROWS: usize = 16;
+const TILE_COLS: usize = 16;
 
 /// Board-frame direction mask of the restricted reference: true = the rig lit it.
 pub type DirectionMask<'m> = &'m (dyn Fn([f64; 3]) -> bool + Sync);
@@ -110,12 +115,16 @@ pub fn render_ground_truth_scene(scene: &GroundTruthScene<'_>, camera: &Camera, 
     let mut rgb = vec![[0.0; 3]; w * h];
     let mut object_mask = vec![false; w * h];
     let mut mirror_mask = vec![false; w * h];
+    let block_rows = match options.mode {
+        RenderMode::Preview => PREVIEW_BLOCK_ROWS,
+        RenderMode::Reference => BLOCK_ROWS,
+    };
     let blocks: Vec<Mutex<Option<Block<'_>>>> = rgb
-        .chunks_mut(BLOCK_ROWS * w)
-        .zip(object_mask.chunks_mut(BLOCK_ROWS * w))
-        .zip(mirror_mask.chunks_mut(BLOCK_ROWS * w))
+        .chunks_mut(block_rows * w)
+        .zip(object_mask.chunks_mut(block_rows * w))
+        .zip(mirror_mask.chunks_mut(block_rows * w))
         .enumerate()
-        .map(|(b, ((px, mk), mm))| Mutex::new(Some(Block { row0: b * BLOCK_ROWS, rgb: px, object: mk, mirror: mm })))
+        .map(|(b, ((px, mk), mm))| Mutex::new(Some(Block { row0: b * block_rows, rgb: px, object: mk, mirror: mm })))
         .collect();
     let next = AtomicUsize::new(0);
     let tracer = Tracer { shader: &shader, scene, camera, spp, seed: options.seed };
@@ -129,12 +138,17 @@ pub fn render_ground_truth_scene(scene: &GroundTruthScene<'_>, camera: &Camera, 
                     // Each block is taken exactly once; a poisoned lock (a panicking
                     // sibling) leaves that block black rather than panicking here.
                     let Some(block) = slot.lock().ok().and_then(|mut s| s.take()) else { continue };
-                    for (k, out) in block.rgb.iter_mut().enumerate() {
-                        let (row, col) = (block.row0 + k / w, k % w);
-                        let p = tracer.pixel(col, row, (row * w + col) as u64, &mut scratch);
-                        *out = p.radiance;
-                        block.object[k] = p.object;
-                        block.mirror[k] = p.mirror;
+                    let rows_here = block.rgb.len() / w.max(1);
+                    for col0 in (0..w).step_by(TILE_COLS) {
+                        for r in 0..rows_here {
+                            for col in col0..(col0 + TILE_COLS).min(w) {
+                                let (row, k) = (block.row0 + r, r * w + col);
+                                let p = tracer.pixel(col, row, (row * w + col) as u64, &mut scratch);
+                                block.rgb[k] = p.radiance;
+                                block.object[k] = p.object;
+                                block.mirror[k] = p.mirror;
+                            }
+                        }
                     }
                 }
             });
@@ -198,7 +212,9 @@ enum Seen {
     Mirror([f64; 3]),
 }
 
-/// Reference's exact shader (shade.rs) or Preview's fast one (preview.rs).
+/// Reference's exact shader (shade.rs) or Preview's fast one (preview.rs). One per
+/// render, so the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 enum AnyShader<'a> {
     Reference(Shader<'a>),
     Preview(PreviewShader<'a>),

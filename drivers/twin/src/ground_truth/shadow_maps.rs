@@ -28,6 +28,12 @@
 //!
 //! Bright cells (the sun's texels) get finer maps than the sky's: a sun shadow edge is
 //! sharp and carries half the light, a sky cell's edge is one of hundreds.
+//!
+//! Texels are stored in 4 × 4 tiles of one cache line each, so that the 2 × 2 lookups
+//! of neighbouring pixels (which move across a map in any direction) share lines. For a
+//! closed mesh with outward normals only triangles facing the light are drawn: where a
+//! line from the light first meets the solid it enters it, through a face that faces
+//! the light, so the others can never be the largest depth.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -39,7 +45,7 @@ use crate::geometry::vec3::{cross, dot, normalized, sub};
 /// Texels per side of a bright cell's map (τ ≈ 0.17 mm for the 43 mm bench object).
 pub(crate) const BRIGHT_MAP_TEXELS: usize = 512;
 /// Texels per side of any other cell's map (τ ≈ 0.68 mm for the bench object).
-pub(crate) const DIM_MAP_TEXELS: usize = 128;
+pub(crate) const DIM_MAP_TEXELS: usize = 64;
 /// μ_min of the module doc: incidence below it is taken as μ_min (bounded slope).
 const MU_MIN: f32 = 0.1;
 /// s of the module doc: facet height above the receiver plane per texel of distance
@@ -48,6 +54,19 @@ const SLOPE_BIAS: f32 = 0.15;
 /// b_0 of the module doc as a fraction of R (4 µm for the bench object: above f32
 /// rounding of depths, 5e-9 m, and the terminator offset of a 1.5 mm facet, 7 µm × μ).
 const CONSTANT_BIAS_REL: f64 = 1e-4;
+
+/// Texels per side of a storage tile (4 × 4 f32 = one 64-byte cache line).
+const TILE: usize = 4;
+
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Tile([f32; TILE * TILE]);
+
+/// Where texel (k, l) of an `n × n` map lies in its tiles (n a multiple of TILE).
+#[inline]
+fn texel_index(k: usize, l: usize, n: usize) -> usize {
+    ((l / TILE) * (n / TILE) + k / TILE) * (TILE * TILE) + (l % TILE) * TILE + k % TILE
+}
 
 #[derive(Debug, Clone, Copy)]
 struct Frame {
@@ -61,38 +80,71 @@ struct Frame {
     texel_m: f32,
     /// Texels per side; 0 = no map (every lookup lit).
     size: u32,
-    /// Where the map starts in `ShadowMaps::depth_m`.
-    offset: usize,
+    /// 2 × 2 filtered lookups (bright maps); otherwise the nearest texel.
+    filtered: bool,
+    /// Where the map starts in `ShadowMaps::tiles`.
+    offset_tiles: usize,
+}
+
+/// The dim maps' frames by axis (they share size, texel and offset), for the
+/// vectorised per-pixel pass.
+#[derive(Default)]
+struct DimFrames {
+    e1: [Vec<f32>; 3],
+    e2: [Vec<f32>; 3],
+    w: [Vec<f32>; 3],
+}
+
+/// A pixel's per-cell lookup arrays for [`ShadowMaps::dim_visibility`].
+#[derive(Default)]
+pub(crate) struct DimScratch {
+    index: Vec<i32>,
+    /// Receiver depth (metres) where the texel is on the map, +∞ where it is not
+    /// (so the comparison says lit).
+    receiver_m: Vec<f32>,
 }
 
 /// The maps of one render (module doc).
 pub(crate) struct ShadowMaps {
+    /// Map j = cell j at `DIM_MAP_TEXELS`, then one `BRIGHT_MAP_TEXELS` map per bright
+    /// cell (`bright[k]` = (cell, map)).
     frames: Vec<Frame>,
-    depth_m: Vec<f32>,
+    dim: DimFrames,
+    bright: Vec<(usize, usize)>,
+    /// Every map's depths (metres, from the centre along its ω), tile by tile.
+    tiles: Vec<Tile>,
     centre_m: [f64; 3],
     constant_bias_m: f32,
 }
 
 impl ShadowMaps {
-    /// One map per direction in `dirs` (unit, board frame), `BRIGHT_MAP_TEXELS` where
-    /// `bright`, built on `threads` workers (the maps do not depend on the count).
+    /// A `DIM_MAP_TEXELS` map per direction in `dirs` (unit, board frame) and a
+    /// `BRIGHT_MAP_TEXELS` one more where `bright`, built on `threads` workers (the maps
+    /// do not depend on the count).
     pub fn build(mesh: &Mesh, dirs: &[[f64; 3]], bright: &[bool], threads: usize) -> ShadowMaps {
         let (centre_m, radius_m) = bounding_sphere(mesh);
+        let cull_back_faces = mesh.signed_volume_m3() > 0.0 && mesh.is_closed_manifold();
         let mut frames = Vec::with_capacity(dirs.len());
         let mut total = 0usize;
-        for (j, &w) in dirs.iter().enumerate() {
-            let size = if radius_m > 0.0 {
-                if bright.get(j).copied().unwrap_or(false) {
-                    BRIGHT_MAP_TEXELS
-                } else {
-                    DIM_MAP_TEXELS
-                }
-            } else {
-                0
-            };
+        let mut dim = DimFrames::default();
+        let mut bright_maps = Vec::new();
+        let wanted = dirs.iter().map(|&w| (w, DIM_MAP_TEXELS)).chain(
+            dirs.iter().enumerate().filter(|(j, _)| bright.get(*j).copied().unwrap_or(false)).map(|(_, &w)| (w, BRIGHT_MAP_TEXELS)),
+        );
+        for (w, texels) in wanted {
+            let size = if radius_m > 0.0 { texels } else { 0 };
             let (e1, e2) = basis(w);
             let texel_m = if size > 0 { 2.0 * radius_m / size as f64 } else { 1.0 };
             let f = |v: [f64; 3]| v.map(|x| x as f32);
+            if texels == DIM_MAP_TEXELS && frames.len() < dirs.len() {
+                for k in 0..3 {
+                    dim.e1[k].push(e1[k] as f32);
+                    dim.e2[k].push(e2[k] as f32);
+                    dim.w[k].push(w[k] as f32);
+                }
+            } else {
+                bright_maps.push(frames.len());
+            }
             frames.push(Frame {
                 e1: f(e1),
                 e2: f(e2),
@@ -101,15 +153,19 @@ impl ShadowMaps {
                 centre_offset_texels: (radius_m / texel_m - 0.5) as f32,
                 texel_m: texel_m as f32,
                 size: size as u32,
-                offset: total,
+                filtered: texels == BRIGHT_MAP_TEXELS,
+                offset_tiles: total,
             });
-            total += size * size;
+            total += (size / TILE) * (size / TILE);
         }
-        let mut depth_m = vec![f32::NEG_INFINITY; total];
+        let bright_cells = (0..dirs.len()).filter(|&j| bright.get(j).copied().unwrap_or(false));
+        let bright: Vec<(usize, usize)> = bright_cells.zip(bright_maps).collect();
+        let mut tiles = vec![Tile([f32::NEG_INFINITY; TILE * TILE]); total];
         let mut slots = Vec::with_capacity(frames.len());
-        let mut rest = depth_m.as_mut_slice();
+        let mut rest = tiles.as_mut_slice();
         for frame in &frames {
-            let (map, tail) = rest.split_at_mut((frame.size * frame.size) as usize);
+            let side = frame.size as usize / TILE;
+            let (map, tail) = rest.split_at_mut(side * side);
             slots.push(Mutex::new(Some(map)));
             rest = tail;
         }
@@ -123,18 +179,77 @@ impl ShadowMaps {
                         let Some(slot) = slots.get(j) else { break };
                         // Each map is taken once; a poisoned lock leaves it empty (lit).
                         let Some(map) = slot.lock().ok().and_then(|mut s| s.take()) else { continue };
-                        rasterise(mesh, centre_m, &frames[j], map, &mut projected);
+                        rasterise(mesh, centre_m, &frames[j], cull_back_faces, map, &mut projected);
                     }
                 });
             }
         });
         drop(slots);
-        ShadowMaps { frames, depth_m, centre_m, constant_bias_m: (CONSTANT_BIAS_REL * radius_m) as f32 }
+        ShadowMaps { frames, dim, bright, tiles, centre_m, constant_bias_m: (CONSTANT_BIAS_REL * radius_m) as f32 }
     }
 
     /// c of the module doc: lookups take points relative to it.
     pub fn centre_m(&self) -> [f64; 3] {
         self.centre_m
+    }
+
+    /// V_j ∈ {0, 1} from the dim map of every cell j (`out[j]`), by the nearest texel:
+    /// a sky cell's shadow edge is one of hundreds, so its half-texel quantisation
+    /// averages out. Then the bright cells' V from their fine maps, 2 × 2 filtered,
+    /// where `weight[j]` ≠ 0. Texel coordinates, receiver depths and texel indices are
+    /// computed in one branch-free pass (vectorised); only the texel loads are scalar.
+    pub fn cell_visibility(&self, q: [f32; 3], ng: [f32; 3], weight: &[f32], out: &mut Vec<f32>, scratch: &mut DimScratch) {
+        let count = self.dim.w[0].len();
+        out.clear();
+        out.resize(count, 1.0);
+        let Some(first) = self.frames.first() else { return };
+        if first.size == 0 {
+            return;
+        }
+        let (inv, off, texel_m) = (first.inv_texel_per_m, first.centre_offset_texels, first.texel_m);
+        let n = DIM_MAP_TEXELS as f32;
+        let DimScratch { index, receiver_m } = scratch;
+        index.resize(count, 0);
+        receiver_m.resize(count, 0.0);
+        let d = &self.dim;
+        let (e1x, e1y, e1z) = (&d.e1[0][..count], &d.e1[1][..count], &d.e1[2][..count]);
+        let (e2x, e2y, e2z) = (&d.e2[0][..count], &d.e2[1][..count], &d.e2[2][..count]);
+        let (wx, wy, wz) = (&d.w[0][..count], &d.w[1][..count], &d.w[2][..count]);
+        let (index, receiver_m) = (&mut index[..count], &mut receiver_m[..count]);
+        // i32 throughout: f32 → i32 has a vector instruction on every x86-64, → u32 not.
+        let tiles_per_row = (DIM_MAP_TEXELS / TILE) as i32;
+        let map_texels = (DIM_MAP_TEXELS * DIM_MAP_TEXELS) as i32;
+        let tile = TILE as i32;
+        for j in 0..count {
+            let u = (q[0] * e1x[j] + q[1] * e1y[j] + q[2] * e1z[j]) * inv + off;
+            let v = (q[0] * e2x[j] + q[1] * e2y[j] + q[2] * e2z[j]) * inv + off;
+            let z = q[0] * wx[j] + q[1] * wy[j] + q[2] * wz[j];
+            let inv_mu = 1.0 / (ng[0] * wx[j] + ng[1] * wy[j] + ng[2] * wz[j]).max(MU_MIN);
+            let gu = -(ng[0] * e1x[j] + ng[1] * e1y[j] + ng[2] * e1z[j]) * inv_mu * texel_m;
+            let gv = -(ng[0] * e2x[j] + ng[1] * e2y[j] + ng[2] * e2z[j]) * inv_mu * texel_m;
+            let bias = self.constant_bias_m + SLOPE_BIAS * texel_m * inv_mu;
+            // The nearest texel centre by truncation of u + 1/2 (no libm call), which
+            // is rounding wherever the texel is on the map.
+            let (su, sv) = (u + 0.5, v + 0.5);
+            let inside = su >= 0.0 && sv >= 0.0 && su < n && sv < n;
+            let (k, l) = (su.clamp(0.0, n - 1.0) as i32, sv.clamp(0.0, n - 1.0) as i32);
+            let receiver = z + gu * (k as f32 - u) + gv * (l as f32 - v) + bias;
+            receiver_m[j] = if inside { receiver } else { f32::INFINITY };
+            // Shifts and masks: TILE and the map size are powers of two.
+            index[j] = j as i32 * map_texels + (((l >> 2) * tiles_per_row + (k >> 2)) << 4) + ((l & (tile - 1)) << 2) + (k & (tile - 1));
+        }
+        // The dim maps are the first `count` maps, contiguous from tile 0.
+        let dim_tiles = &self.tiles[..(count * DIM_MAP_TEXELS * DIM_MAP_TEXELS / (TILE * TILE)).min(self.tiles.len())];
+        for j in 0..count {
+            let t = index[j] as usize;
+            let depth = dim_tiles.get(t / (TILE * TILE)).map_or(f32::NEG_INFINITY, |tile| tile.0[t % (TILE * TILE)]);
+            out[j] = if depth > receiver_m[j] { 0.0 } else { 1.0 };
+        }
+        for &(cell, map) in &self.bright {
+            if weight.get(cell).is_some_and(|&w| w != 0.0) {
+                out[cell] = self.visibility(map, q, ng);
+            }
+        }
     }
 
     /// V ∈ [0, 1] toward map `map`'s direction of the point `q` (metres from
@@ -153,26 +268,42 @@ impl ShadowMaps {
         let gu = -d(ng, f.e1) / mu * f.texel_m;
         let gv = -d(ng, f.e2) / mu * f.texel_m;
         let bias = self.constant_bias_m + SLOPE_BIAS * f.texel_m / mu;
-        let (u0, v0) = (u.floor(), v.floor());
-        let (fu, fv) = (u - u0, v - v0);
-        let n = f.size as i64;
-        let (i, j) = (u0 as i64, v0 as i64);
-        let map_m = &self.depth_m[f.offset..f.offset + (f.size * f.size) as usize];
-        let lit = |di: i64, dj: i64| -> f32 {
-            let (k, l) = (i + di, j + dj);
-            if k < 0 || l < 0 || k >= n || l >= n {
-                return 1.0;
-            }
-            let stored = map_m[(l * n + k) as usize];
-            let receiver = z + gu * (di as f32 - fu) + gv * (dj as f32 - fv) + bias;
-            if stored > receiver {
+        let n = f.size as usize;
+        let map = &self.tiles[f.offset_tiles..f.offset_tiles + (n / TILE).pow(2)];
+        let last = (n - 1) as f32;
+        // Texel (k, l)'s depth, clamped onto the map, and whether (k, l) was on it:
+        // branch-free, since lit and shadowed taps mix unpredictably.
+        let stored = |k: f32, l: f32| -> (f32, bool) {
+            let inside = k >= 0.0 && l >= 0.0 && k <= last && l <= last;
+            let t = texel_index(k.clamp(0.0, last) as usize, l.clamp(0.0, last) as usize, n);
+            (map[t / (TILE * TILE)].0[t % (TILE * TILE)], inside)
+        };
+        if !f.filtered {
+            // The nearest texel: a sky cell's edge is one of hundreds, so its half-texel
+            // quantisation averages out; one load instead of four. Rounding by
+            // truncation (no libm call) is exact for u + 1/2 ≥ 0, and below that the
+            // point is off the map.
+            let (kf, lf) = ((u + 0.5).max(-1.0) as i32 as f32, (v + 0.5).max(-1.0) as i32 as f32);
+            let (kf, lf) = (if u + 0.5 < 0.0 { -1.0 } else { kf }, if v + 0.5 < 0.0 { -1.0 } else { lf });
+            let receiver = z + gu * (kf - u) + gv * (lf - v) + bias;
+            let (depth, inside) = stored(kf, lf);
+            return if inside && depth > receiver { 0.0 } else { 1.0 };
+        }
+        // floor by truncation (no libm call): u + 1 ≥ 0 for every texel a tap can use.
+        let (uu, vv) = ((u + 1.0).max(0.0), (v + 1.0).max(0.0));
+        let (i, j) = ((uu as i32 - 1) as f32, (vv as i32 - 1) as f32);
+        let (fu, fv) = ((u - i).clamp(0.0, 1.0), (v - j).clamp(0.0, 1.0));
+        let lit = |di: f32, dj: f32| -> f32 {
+            let receiver = z + gu * (di - fu) + gv * (dj - fv) + bias;
+            let (depth, inside) = stored(i + di, j + dj);
+            if inside && depth > receiver {
                 0.0
             } else {
                 1.0
             }
         };
-        let top = lit(0, 0) * (1.0 - fu) + lit(1, 0) * fu;
-        let bottom = lit(0, 1) * (1.0 - fu) + lit(1, 1) * fu;
+        let top = lit(0.0, 0.0) * (1.0 - fu) + lit(1.0, 0.0) * fu;
+        let bottom = lit(0.0, 1.0) * (1.0 - fu) + lit(1.0, 1.0) * fu;
         top * (1.0 - fv) + bottom * fv
     }
 }
@@ -203,7 +334,7 @@ fn basis(w: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 /// Writes into `map` the largest depth of any triangle at each texel centre (module
 /// doc). Texel centres on a shared edge count for both triangles (a tolerance of 1e-6
 /// in barycentric weight), so an edge leaves no hole that would leak light.
-fn rasterise(mesh: &Mesh, centre_m: [f64; 3], frame: &Frame, map: &mut [f32], projected: &mut Vec<[f64; 3]>) {
+fn rasterise(mesh: &Mesh, centre_m: [f64; 3], frame: &Frame, cull_back_faces: bool, map: &mut [Tile], projected: &mut Vec<[f64; 3]>) {
     let n = frame.size as usize;
     if n == 0 {
         return;
@@ -222,38 +353,91 @@ fn rasterise(mesh: &Mesh, centre_m: [f64; 3], frame: &Frame, map: &mut [f32], pr
         let (Some(&a), Some(&b), Some(&c)) = (projected.get(tri[0] as usize), projected.get(tri[1] as usize), projected.get(tri[2] as usize)) else {
             continue;
         };
+        // (e1, e2, w) is right-handed, so a counter-clockwise triangle (outward normal)
+        // facing the light has positive area here.
         let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
         // Seen edge-on: no area of its own, its neighbours cover the texels.
-        if !(area.abs() > 1e-12) {
+        if !(area.abs() > 1e-12) || (cull_back_faces && area < 0.0) {
             continue;
         }
+        let v_lo = ceil_in(a[1].min(b[1]).min(c[1]), last);
+        let v_hi = floor_in(a[1].max(b[1]).max(c[1]), last);
+        let u_min = a[0].min(b[0]).min(c[0]);
+        let u_max = a[0].max(b[0]).max(c[0]);
+        let (Some(v_lo), Some(v_hi)) = (v_lo, v_hi) else { continue };
+        // Barycentric weights and depth as affine functions g(x, y) = gx x + gy y + g0.
         let inv_area = 1.0 / area;
-        let u_lo = a[0].min(b[0]).min(c[0]).ceil().max(0.0);
-        let u_hi = a[0].max(b[0]).max(c[0]).floor().min(last);
-        let v_lo = a[1].min(b[1]).min(c[1]).ceil().max(0.0);
-        let v_hi = a[1].max(b[1]).max(c[1]).floor().min(last);
-        if !(u_lo <= u_hi && v_lo <= v_hi) {
+        let weight = |p: [f64; 3], q: [f64; 3]| {
+            // Weight of the corner opposite edge p → q: the signed area of (p, q, x).
+            let gx = (p[1] - q[1]) * inv_area;
+            let gy = (q[0] - p[0]) * inv_area;
+            let g0 = (p[0] * q[1] - p[1] * q[0]) * inv_area;
+            [gx, gy, g0]
+        };
+        let ws = [weight(b, c), weight(c, a), weight(a, b)];
+        let z = [0, 1, 2].map(|k| ws[0][k] * a[2] + ws[1][k] * b[2] + ws[2][k] * c[2]);
+        let (Some(u_lo), Some(u_hi)) = (ceil_in(u_min, last), floor_in(u_max, last)) else { continue };
+        if (u_hi + 1 - u_lo.min(u_hi + 1)) * (v_hi + 1 - v_lo.min(v_hi + 1)) <= SMALL_BOX_TEXELS {
+            // A few texels (a sky map's facet): test each centre, no divisions and no
+            // branch on the test (inside or not is a coin toss at a facet's edges).
+            for l in v_lo..=v_hi {
+                let y = l as f64;
+                for k in u_lo..=u_hi {
+                    let x = k as f64;
+                    let inside = ws.iter().fold(true, |acc, g| acc & (g[0] * x + g[1] * y + g[2] >= -EDGE_TOL));
+                    let depth = if inside { (z[0] * x + z[1] * y + z[2]) as f32 } else { f32::NEG_INFINITY };
+                    store(map, k, l, n, depth);
+                }
+            }
             continue;
         }
-        // Barycentric weights as affine functions of the texel centre (x, y).
-        let wa = |x: f64, y: f64| ((b[0] - x) * (c[1] - y) - (b[1] - y) * (c[0] - x)) * inv_area;
-        let wb = |x: f64, y: f64| ((c[0] - x) * (a[1] - y) - (c[1] - y) * (a[0] - x)) * inv_area;
-        let (ua, ub) = (wa(u_lo + 1.0, v_lo) - wa(u_lo, v_lo), wb(u_lo + 1.0, v_lo) - wb(u_lo, v_lo));
-        for l in v_lo as usize..=v_hi as usize {
+        let inv_gx = ws.map(|g| if g[0] != 0.0 { 1.0 / g[0] } else { 0.0 });
+        for l in v_lo..=v_hi {
             let y = l as f64;
-            let (mut ba, mut bb) = (wa(u_lo, y), wb(u_lo, y));
-            let row = &mut map[l * n..(l + 1) * n];
-            for cell in &mut row[u_lo as usize..=u_hi as usize] {
-                let bc = 1.0 - ba - bb;
-                if ba >= -EDGE_TOL && bb >= -EDGE_TOL && bc >= -EDGE_TOL {
-                    let z = (ba * a[2] + bb * b[2] + bc * c[2]) as f32;
-                    if z > *cell {
-                        *cell = z;
-                    }
+            // The x interval where every weight ≥ −tol, within the box.
+            let (mut x_lo, mut x_hi) = (u_min, u_max);
+            for (g, inv) in ws.iter().zip(inv_gx) {
+                let c0 = g[1] * y + g[2] + EDGE_TOL;
+                if g[0] > 0.0 {
+                    x_lo = x_lo.max(-c0 * inv);
+                } else if g[0] < 0.0 {
+                    x_hi = x_hi.min(-c0 * inv);
+                } else if c0 < 0.0 {
+                    x_hi = f64::NEG_INFINITY;
                 }
-                ba += ua;
-                bb += ub;
+            }
+            let (Some(k_lo), Some(k_hi)) = (ceil_in(x_lo, last), floor_in(x_hi, last)) else { continue };
+            for k in k_lo..=k_hi {
+                store(map, k, l, n, (z[0] * k as f64 + z[1] * y + z[2]) as f32);
             }
         }
     }
+}
+
+/// Texel boxes up to this size are rasterised texel by texel.
+const SMALL_BOX_TEXELS: usize = 16;
+
+#[inline]
+fn store(map: &mut [Tile], k: usize, l: usize, n: usize, depth: f32) {
+    let t = texel_index(k, l, n);
+    let cell = &mut map[t / (TILE * TILE)].0[t % (TILE * TILE)];
+    *cell = cell.max(depth);
+}
+
+/// ⌈x⌉ clamped to [0, last], by truncation (no libm call); `None` above `last`.
+fn ceil_in(x: f64, last: f64) -> Option<usize> {
+    if !(x <= last) {
+        return None;
+    }
+    let x = x.max(0.0);
+    let t = x as usize;
+    Some(if (t as f64) < x { t + 1 } else { t })
+}
+
+/// ⌊x⌋ clamped to [0, last]; `None` below 0.
+fn floor_in(x: f64, last: f64) -> Option<usize> {
+    if !(x >= 0.0) {
+        return None;
+    }
+    Some(x.min(last) as usize)
 }

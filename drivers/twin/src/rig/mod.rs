@@ -45,7 +45,9 @@
 //!   polygon.rs: clipping, areas.
 //! - radiance.rs: L_s of a drive frame, and the rig-ideal input; spread.rs: spreading.
 //! - emitters.rs: the quadtree of flux sums (Barnes–Hut); shade.rs: the fast and the
-//!   brute-force near-field sums.
+//!   brute-force near-field sums; transport.rs: the per-pose transport cache (a
+//!   fixed, visibility-tested cut per shading point with kernels and gradients; a
+//!   frame is one multiply-add chain per node).
 //! - scene.rs: what a ray hits at one pose; mirror.rs: the sphere's footprint
 //!   integration; render.rs: camera images, the per-pose cache, PSF, threads.
 //! - prepared.rs: `PreparedRig` (validated world + BVH + footprints + G);
@@ -69,6 +71,7 @@ mod scene;
 mod screen;
 mod shade;
 mod spread;
+mod transport;
 mod truth;
 mod vecm;
 mod world;
@@ -77,7 +80,8 @@ pub use emitters::EmitterTree;
 pub use error::RigError;
 pub use prepared::PreparedRig;
 pub use radiance::{flat_field, screen_radiance, DriveFrame, ScreenRadiance};
-pub use render::{PoseCache, RigImage, RigRenderOptions, ShadeMode};
+pub use render::{OwnedPoseCache, PoseCache, PoseCacheStats, RigImage, RigRenderOptions, ShadeMode};
+pub use transport::GeometryTree;
 pub use scene::conductor_fresnel;
 pub use screen::{compute_footprints, reflectance_at, Footprint, ScreenFootprints};
 pub use truth::TruthOptions;

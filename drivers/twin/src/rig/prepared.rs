@@ -9,6 +9,7 @@ use super::error::RigError;
 use super::radiance::{flat_field, screen_radiance, DriveFrame, ScreenRadiance};
 use super::screen::{compute_footprints, ScreenFootprints};
 use super::vecm::{normalized, point, sub};
+use super::transport::GeometryTree;
 use super::world::RigWorld;
 use crate::geometry::Bvh;
 
@@ -18,6 +19,8 @@ pub struct PreparedRig {
     pub(crate) bvh: Option<Bvh>,
     pub(crate) footprints: Arc<ScreenFootprints>,
     pub(crate) gain: Vec<f64>,
+    /// The frame-independent screen tree of the transport cache, built on first use.
+    pub(crate) geometry: std::sync::OnceLock<GeometryTree>,
 }
 
 impl PreparedRig {
@@ -27,7 +30,12 @@ impl PreparedRig {
         let bvh = world.object.as_ref().map(|o| Bvh::build(&o.mesh)).transpose()?;
         let footprints = Arc::new(compute_footprints(&world));
         let gain = flat_field(&world, &footprints);
-        Ok(PreparedRig { world, bvh, footprints, gain })
+        Ok(PreparedRig { world, bvh, footprints, gain, geometry: std::sync::OnceLock::new() })
+    }
+
+    /// The screen's geometry tree (transport.rs), built once per rig on first use.
+    pub fn geometry_tree(&self) -> &GeometryTree {
+        self.geometry.get_or_init(|| GeometryTree::build(&self.world, &self.footprints))
     }
 
     pub fn world(&self) -> &RigWorld {

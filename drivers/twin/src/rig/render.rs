@@ -6,7 +6,14 @@
 //! reflected footprint (mirror.rs) on a finer grid of cells.
 //!
 //! Frames of one pose share everything geometric: `PoseCache` holds, per pixel, its
-//! shading points and mirror maps; a frame then only builds its emitter tree and sums.
+//! shading points and mirror maps, and (by default) the transport cache of
+//! transport.rs: per shading point a fixed, visibility-tested cut of the screen's
+//! geometry tree with its kernels, so a frame costs one pass of node moments up the
+//! tree and one multiply-add chain per cached node. A sparse frame (at most
+//! `exact_walk_max_lit_pixels` lit pixels) takes the per-frame Barnes–Hut walk
+//! instead: it costs one root-to-leaf walk per lit pixel and keeps the lit pixels'
+//! own positions, where the cached cut would put a lone pixel at its node's first
+//! order.
 //! Rows are split over threads; every pixel is computed alone and records are merged in
 //! row order, so the result does not depend on the thread count.
 //!
@@ -14,6 +21,9 @@
 //! with the pixel-integrated Gaussian; the mirror's cells are splatted from their
 //! sub-pixel light positions with the Gaussian integrated over each pixel box, so a
 //! spot far smaller than a pixel keeps its sub-pixel centroid.
+
+use std::ops::Deref;
+use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
@@ -24,6 +34,7 @@ use super::prepared::PreparedRig;
 use super::radiance::ScreenRadiance;
 use super::scene::{PoseScene, PrimaryHit, ShadePoint};
 use super::shade::{shade_fast, shade_reference};
+use super::transport::{CutParams, NodeMoments, Transport};
 use super::vecm::{gauss_mass, mix64, unit_from};
 use crate::geometry::Camera;
 
@@ -44,18 +55,68 @@ pub struct RigRenderOptions {
     /// 0: all available cores.
     pub threads: usize,
     pub seed: u64,
+    /// Precompute the transport cache in `prepare_pose` (transport.rs); off: every
+    /// frame walks its own emitter tree (θ above).
+    pub transport_cache: bool,
+    /// Opening angle of the cached cut. Its nodes carry a first-order correction, so
+    /// they may be larger than the walk's for the same error.
+    pub cut_opening_angle_rad: f64,
+    /// The cached cut's opening angle inside a GGX lobe, as a fraction of α.
+    pub cut_lobe_opening_fraction: f64,
+    /// Frames with at most this many lit projector pixels take the per-frame walk.
+    pub exact_walk_max_lit_pixels: usize,
+    /// Object self-occlusion in the cached cut is tested per node below this angular
+    /// radius only where a larger node's centroid and children's centroids did not all
+    /// clear the object (transport.rs); 0 tests every node.
+    pub object_visibility_rad: f64,
 }
 
 impl Default for RigRenderOptions {
     fn default() -> Self {
-        RigRenderOptions { samples_per_axis: 1, jitter: false, mirror_cells_per_axis: 4, opening_angle_rad: 0.04, lobe_opening_fraction: 0.16, psf_sigma_px: None, threads: 0, seed: 1 }
+        RigRenderOptions {
+            samples_per_axis: 1,
+            jitter: false,
+            mirror_cells_per_axis: 4,
+            opening_angle_rad: 0.04,
+            lobe_opening_fraction: 0.16,
+            psf_sigma_px: None,
+            threads: 0,
+            seed: 1,
+            transport_cache: true,
+            // At 0.06 and above the lit-region case of the reference check exceeds
+            // its 0.3 σ bound (0.56 σ); at 0.04 the cut matches the walk's accuracy.
+            cut_opening_angle_rad: 0.04,
+            cut_lobe_opening_fraction: 0.16,
+            exact_walk_max_lit_pixels: 256,
+            object_visibility_rad: 0.3,
+        }
+    }
+}
+
+impl RigRenderOptions {
+    /// A coarse preset for dry runs on small cameras (e.g. 160 × 120): larger nodes in
+    /// the cached cut and in the walk, two mirror cells per axis. Its error against the
+    /// reference is reported by `checks::render_vs_reference_check`, not bounded.
+    pub fn dry_run() -> RigRenderOptions {
+        RigRenderOptions {
+            mirror_cells_per_axis: 2,
+            opening_angle_rad: 0.1,
+            lobe_opening_fraction: 0.3,
+            cut_opening_angle_rad: 0.25,
+            cut_lobe_opening_fraction: 0.6,
+            ..RigRenderOptions::default()
+        }
     }
 }
 
 /// How surface points are shaded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ShadeMode {
+    /// The transport cache for dense frames, the per-frame walk for sparse ones (or
+    /// always the walk when the cache is off).
     Fast,
+    /// Always the per-frame Barnes–Hut walk (opening_angle_rad).
+    TreeWalk,
     /// Every lit pixel with s × s sub-samples over its footprint.
     Reference { emitter_sub_samples: u32 },
 }
@@ -72,20 +133,60 @@ pub struct RigImage {
 
 #[derive(Debug, Clone, Copy)]
 enum Term {
-    Shade(ShadePoint),
+    /// Index into the pose's shading points.
+    Shade(u32),
     Screen(Option<u32>),
     Mirror(MirrorTerm, [f64; 2]),
 }
 
+/// The rig a pose cache renders with: borrowed, or shared so the cache can outlive
+/// the caller's borrow (the twin's camera keeps one per pose across frames).
+enum RigRef<'a> {
+    Borrowed(&'a PreparedRig),
+    Shared(Arc<PreparedRig>),
+}
+
+impl Deref for RigRef<'_> {
+    type Target = PreparedRig;
+    fn deref(&self) -> &PreparedRig {
+        match self {
+            RigRef::Borrowed(r) => r,
+            RigRef::Shared(r) => r,
+        }
+    }
+}
+
 /// Everything of one (camera, pose) that no frame changes.
 pub struct PoseCache<'a> {
-    rig: &'a PreparedRig,
+    rig: RigRef<'a>,
     world_from_board: Isometry3<f64>,
     camera: Camera,
     options: RigRenderOptions,
     /// Per row: (pixel column, weight, term).
     rows: Vec<Vec<(u32, f64, Term)>>,
     object_mask: Vec<bool>,
+    shade_points: Vec<ShadePoint>,
+    transport: Option<Transport>,
+    setup_ms: f64,
+}
+
+/// A pose cache that owns its rig (`PreparedRig::prepare_pose_owned`).
+pub type OwnedPoseCache = PoseCache<'static>;
+
+/// What a pose cache holds and what building it cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseCacheStats {
+    pub shading_points: usize,
+    /// Cached cut entries (inner nodes + leaves) over all shading points.
+    pub transport_entries: usize,
+    pub mean_nodes_per_point: f64,
+    /// Shadow rays traced to build the cuts.
+    pub setup_shadow_rays: u64,
+    /// The transport cache's bytes (entries and ranges).
+    pub transport_bytes: usize,
+    /// Everything else of the cache (per-pixel terms, shading points, mask).
+    pub other_bytes: usize,
+    pub setup_ms: f64,
 }
 
 pub(crate) fn thread_count(t: usize) -> usize {
@@ -117,6 +218,33 @@ pub(crate) fn par_rows<T: Send>(rows: u32, threads: usize, f: impl Fn(u32) -> T 
     out.into_iter().map(|v| v.expect("every row computed")).collect()
 }
 
+/// `f(row, row_slice)` over the rows (length `row_len`) of `out`, in contiguous blocks
+/// of rows per thread. Each row is written by one thread only.
+pub(crate) fn par_chunks<T: Send>(out: &mut [T], row_len: usize, threads: usize, f: impl Fn(usize, &mut [T]) + Sync) {
+    if out.is_empty() || row_len == 0 {
+        return;
+    }
+    let rows = out.len().div_ceil(row_len);
+    let n = thread_count(threads).min(rows);
+    if n <= 1 || out.len() < 4096 {
+        for (y, r) in out.chunks_mut(row_len).enumerate() {
+            f(y, r);
+        }
+        return;
+    }
+    let per = rows.div_ceil(n);
+    std::thread::scope(|s| {
+        for (b, block) in out.chunks_mut(per * row_len).enumerate() {
+            let f = &f;
+            s.spawn(move || {
+                for (i, r) in block.chunks_mut(row_len).enumerate() {
+                    f(b * per + i, r);
+                }
+            });
+        }
+    });
+}
+
 fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
     if o.samples_per_axis == 0 || o.samples_per_axis > 64 {
         return Err(invalid("samples_per_axis", o.samples_per_axis, "must be in 1..=64"));
@@ -129,6 +257,15 @@ fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
     }
     if !(o.lobe_opening_fraction > 0.0 && o.lobe_opening_fraction < 1.0) {
         return Err(invalid("lobe_opening_fraction", o.lobe_opening_fraction, "must be in (0, 1)"));
+    }
+    if !(o.cut_opening_angle_rad >= 0.0 && o.cut_opening_angle_rad < 1.0) {
+        return Err(invalid("cut_opening_angle_rad", o.cut_opening_angle_rad, "must be in [0, 1)"));
+    }
+    if !(o.object_visibility_rad >= 0.0 && o.object_visibility_rad < 2.0) {
+        return Err(invalid("object_visibility_rad", o.object_visibility_rad, "must be in [0, 2)"));
+    }
+    if !(o.cut_lobe_opening_fraction > 0.0 && o.cut_lobe_opening_fraction < 1.0) {
+        return Err(invalid("cut_lobe_opening_fraction", o.cut_lobe_opening_fraction, "must be in (0, 1)"));
     }
     if let Some(s) = o.psf_sigma_px {
         if !(s > 0.0 && s <= 50.0) {
@@ -155,6 +292,15 @@ impl PreparedRig {
 
     /// The frame-independent part of rendering camera `camera` at `world_from_board`.
     pub fn prepare_pose(&self, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<PoseCache<'_>, RigError> {
+        build_pose_cache(RigRef::Borrowed(self), camera, world_from_board, options)
+    }
+
+    /// `prepare_pose` for a shared rig: the cache holds the `Arc`, so it borrows nothing.
+    pub fn prepare_pose_owned(self: &Arc<Self>, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<OwnedPoseCache, RigError> {
+        build_pose_cache(RigRef::Shared(self.clone()), camera, world_from_board, options)
+    }
+
+    fn pose_terms(&self, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<PoseTerms, RigError> {
         check_options(options)?;
         if !world_from_board.to_homogeneous().iter().all(|v| v.is_finite()) {
             return Err(invalid("world_from_board", "non-finite", "pose must be finite"));
@@ -164,6 +310,7 @@ impl PreparedRig {
         let (s, mc) = (options.samples_per_axis, options.mirror_cells_per_axis);
         let built = par_rows(cam.height_px, options.threads, |y| {
             let mut terms = Vec::new();
+            let mut points = Vec::new();
             let mut mask = Vec::with_capacity(cam.width_px as usize);
             for x in 0..cam.width_px {
                 let centre_hit = cam.ray_through_pixel(x as f64, y as f64).map(|r| scene.primary(r.origin_m, r.dir));
@@ -181,7 +328,11 @@ impl PreparedRig {
                         let Ok(ray) = cam.ray_through_pixel(px, py) else { continue };
                         let w = 1.0 / (s * s) as f64;
                         match scene.primary(ray.origin_m, ray.dir) {
-                            PrimaryHit::Object(sp) | PrimaryHit::Board(sp) => terms.push((x, w, Term::Shade(sp))),
+                            PrimaryHit::Object(sp) | PrimaryHit::Board(sp) => {
+                                // Row-local index; made global when the rows are merged.
+                                terms.push((x, w, Term::Shade(points.len() as u32)));
+                                points.push(sp);
+                            }
                             PrimaryHit::Screen { point_m, panel } => terms.push((x, w, Term::Screen(self.screen_pixel(point_m, panel)))),
                             // Mirror strata are replaced by the finer mirror cells below.
                             PrimaryHit::Sphere { .. } | PrimaryHit::Dark => {}
@@ -204,15 +355,27 @@ impl PreparedRig {
                     }
                 }
             }
-            (terms, mask)
+            (terms, mask, points)
         });
         let mut rows = Vec::with_capacity(built.len());
         let mut object_mask = Vec::with_capacity((cam.width_px * cam.height_px) as usize);
-        for (t, m) in built {
+        let mut shade_points = Vec::new();
+        for (mut t, m, p) in built {
+            let base = shade_points.len() as u32;
+            for term in &mut t {
+                if let Term::Shade(i) = &mut term.2 {
+                    *i += base;
+                }
+            }
             rows.push(t);
             object_mask.extend(m);
+            shade_points.extend(p);
         }
-        Ok(PoseCache { rig: self, world_from_board: *world_from_board, camera: cam, options: options.clone(), rows, object_mask })
+        let transport = options.transport_cache.then(|| {
+            let params = CutParams { theta_rad: options.cut_opening_angle_rad, lobe_fraction: options.cut_lobe_opening_fraction, object_visibility_rad: options.object_visibility_rad };
+            Transport::build(self, &scene, &shade_points, params, options.threads)
+        });
+        Ok(PoseTerms { camera: cam, rows, object_mask, shade_points, transport })
     }
 
     /// The projector pixel whose footprint a screen point lies in.
@@ -241,13 +404,50 @@ impl PreparedRig {
     }
 }
 
+struct PoseTerms {
+    camera: Camera,
+    rows: Vec<Vec<(u32, f64, Term)>>,
+    object_mask: Vec<bool>,
+    shade_points: Vec<ShadePoint>,
+    transport: Option<Transport>,
+}
+
+fn build_pose_cache<'a>(rig: RigRef<'a>, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<PoseCache<'a>, RigError> {
+    let t0 = std::time::Instant::now();
+    let terms = rig.pose_terms(camera, world_from_board, options)?;
+    let PoseTerms { camera, rows, object_mask, shade_points, transport } = terms;
+    let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(PoseCache { rig, world_from_board: *world_from_board, camera, options: options.clone(), rows, object_mask, shade_points, transport, setup_ms })
+}
+
 impl PoseCache<'_> {
     pub fn camera(&self) -> &Camera {
         &self.camera
     }
 
     pub fn shading_point_count(&self) -> usize {
-        self.rows.iter().flatten().filter(|t| matches!(t.2, Term::Shade(_))).count()
+        self.shade_points.len()
+    }
+
+    /// Sizes and setup cost of this cache.
+    pub fn stats(&self) -> PoseCacheStats {
+        let entries = self.transport.as_ref().map_or(0, |t| t.entries());
+        let terms: usize = self.rows.iter().map(|r| r.capacity() * std::mem::size_of::<(u32, f64, Term)>()).sum();
+        PoseCacheStats {
+            shading_points: self.shade_points.len(),
+            transport_entries: entries,
+            mean_nodes_per_point: entries as f64 / self.shade_points.len().max(1) as f64,
+            setup_shadow_rays: self.transport.as_ref().map_or(0, |t| t.rays),
+            transport_bytes: self.transport.as_ref().map_or(0, |t| t.memory_bytes()),
+            other_bytes: terms + self.shade_points.len() * std::mem::size_of::<ShadePoint>() + self.object_mask.len(),
+            setup_ms: self.setup_ms,
+        }
+    }
+
+    /// Whether `render_frame` shades `screen` from the transport cache (dense frames)
+    /// rather than by the per-frame walk (sparse frames, or no cache).
+    pub fn uses_transport(&self, screen: &ScreenRadiance) -> bool {
+        self.transport.is_some() && screen.radiance_rel.iter().filter(|l| super::vecm::weight(**l) > 0.0).count() > self.options.exact_walk_max_lit_pixels
     }
 
     pub fn render_frame(&self, screen: &ScreenRadiance) -> Result<RigImage, RigError> {
@@ -259,7 +459,14 @@ impl PoseCache<'_> {
         if (screen.width_px(), screen.height_px()) != (fp.width_px, fp.height_px) || screen.radiance_rel.len() != fp.pixels.len() {
             return Err(RigError::Size { what: "screen radiance", got_w: screen.width_px(), got_h: screen.height_px(), want_w: fp.width_px, want_h: fp.height_px });
         }
-        let tree = matches!(mode, ShadeMode::Fast).then(|| EmitterTree::build(screen));
+        let lit = screen.radiance_rel.iter().filter(|l| super::vecm::weight(**l) > 0.0).count();
+        let cached = match (mode, &self.transport) {
+            (ShadeMode::Fast, Some(t)) if lit > self.options.exact_walk_max_lit_pixels => Some(t),
+            _ => None,
+        };
+        let moments = cached.map(|_| NodeMoments::build(self.rig.geometry_tree(), screen, self.options.threads));
+        let walk = matches!(mode, ShadeMode::TreeWalk) || (matches!(mode, ShadeMode::Fast) && cached.is_none());
+        let tree = (walk && lit > 0).then(|| EmitterTree::build(screen));
         let scene = self.rig.pose_scene(&self.world_from_board);
         let (w, h) = (self.camera.width_px, self.camera.height_px);
         let psf = self.options.psf_sigma_px;
@@ -270,11 +477,13 @@ impl PoseCache<'_> {
             for (x, weight, term) in &self.rows[y as usize] {
                 let px = &mut row[*x as usize];
                 match term {
-                    Term::Shade(sp) => {
-                        let l = match (&tree, mode) {
-                            (Some(t), _) => shade_fast(&scene, t, sp, theta, lobe),
-                            (None, ShadeMode::Reference { emitter_sub_samples }) => shade_reference(&scene, screen, sp, emitter_sub_samples),
-                            (None, ShadeMode::Fast) => [0.0; 3],
+                    Term::Shade(k) => {
+                        let sp = &self.shade_points[*k as usize];
+                        let l = match (cached, &moments, &tree, mode) {
+                            (Some(t), Some(m), _, _) => t.shade(*k as usize, m, screen),
+                            (_, _, Some(t), _) => shade_fast(&scene, t, sp, theta, lobe),
+                            (_, _, None, ShadeMode::Reference { emitter_sub_samples }) => shade_reference(&scene, screen, sp, emitter_sub_samples),
+                            _ => [0.0; 3],
                         };
                         for c in 0..3 {
                             px[c] += weight * l[c];

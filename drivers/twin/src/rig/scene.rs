@@ -102,6 +102,11 @@ impl PoseScene<'_> {
     /// Object (past the self-hit distance), board, sphere and boxes; the screen is the
     /// light, so it is not an occluder.
     pub fn blocked(&self, origin: [f64; 3], dir: [f64; 3], max_t: f64) -> bool {
+        self.blocked_analytic(origin, dir, max_t) || self.blocked_by_object(origin, dir, max_t)
+    }
+
+    /// Blocked by the sphere, a box or the board (cheap, closed-form tests).
+    pub fn blocked_analytic(&self, origin: [f64; 3], dir: [f64; 3], max_t: f64) -> bool {
         if let Some(s) = &self.world.mirror_sphere {
             if hit_sphere(s, origin, dir).is_some_and(|t| t < max_t) {
                 return true;
@@ -115,12 +120,16 @@ impl PoseScene<'_> {
                 return true;
             }
         }
-        if let (Some(bvh), Some(ray)) = (self.bvh, self.board_ray(origin, dir)) {
-            if bvh.occluded_between(&ray, self.self_hit_m, max_t) {
-                return true;
-            }
-        }
         false
+    }
+
+    /// Is the segment blocked by the object alone? For segments whose cone is known to
+    /// stay clear of every analytic occluder's bounding sphere (shade.rs).
+    pub fn blocked_by_object(&self, origin: [f64; 3], dir: [f64; 3], max_t: f64) -> bool {
+        match (self.bvh, self.board_ray(origin, dir)) {
+            (Some(bvh), Some(ray)) => bvh.occluded_between(&ray, self.self_hit_m, max_t),
+            _ => false,
+        }
     }
 
     /// The first thing a camera ray (unit `dir`) hits.

@@ -45,7 +45,7 @@ fn add_emitter(scene: &PoseScene, sp: &ShadePoint, pos: [f64; 3], normal: [f64; 
 /// `lobe_fraction` · α inside a GGX lobe (where D is above 5 % of its peak), because
 /// the specular lobe's curvature, not the geometry, limits the node size there
 /// (the relative error of a node of angular radius ρ in the lobe is ~ (ρ/α)² / 16).
-fn opening_limit(sp: &ShadePoint, dir: [f64; 3], theta: f64, lobe_fraction: f64) -> f64 {
+pub(crate) fn opening_limit(sp: &ShadePoint, dir: [f64; 3], theta: f64, lobe_fraction: f64) -> f64 {
     let Brdf::Material(m) = &sp.brdf else { return theta };
     let h = add_scaled(dir, sp.wo, 1.0);
     let hn = norm(h);
@@ -68,7 +68,7 @@ fn opening_limit(sp: &ShadePoint, dir: [f64; 3], theta: f64, lobe_fraction: f64)
 
 /// Could an analytic occluder (box, sphere, board) cut the cone from `x` toward a node
 /// (centroid `c`, radius `r`)? Bounding spheres, conservative.
-fn cone_near_occluder(scene: &PoseScene, x: [f64; 3], c: [f64; 3], r: f64) -> bool {
+pub(crate) fn cone_near_occluder(scene: &PoseScene, x: [f64; 3], c: [f64; 3], r: f64) -> bool {
     let d = sub(c, x);
     let dist = norm(d);
     let spread = (r / dist).min(1.0).asin();

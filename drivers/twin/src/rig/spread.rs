@@ -12,40 +12,40 @@ fn kernel(sigma_px: f64) -> Vec<f64> {
     k.into_iter().map(|v| v / s).collect()
 }
 
+/// Separable blur, rows (then columns) split over threads.
 fn blur(values: &[[f64; 4]], w: usize, h: usize, k: &[f64]) -> Vec<[f64; 4]> {
     let r = (k.len() / 2) as i64;
     let mut tmp = vec![[0.0; 4]; w * h];
-    for y in 0..h {
-        for x in 0..w {
+    super::render::par_chunks(&mut tmp, w, 0, |y, row| {
+        let src = &values[y * w..(y + 1) * w];
+        for (x, out) in row.iter_mut().enumerate() {
             let mut acc = [0.0; 4];
-            for (t, kv) in k.iter().enumerate() {
-                let xx = x as i64 + t as i64 - r;
-                if xx >= 0 && (xx as usize) < w {
-                    let v = values[y * w + xx as usize];
-                    for c in 0..4 {
-                        acc[c] += kv * v[c];
-                    }
+            let lo = (x as i64 - r).max(0) as usize;
+            let hi = ((x as i64 + r) as usize).min(w - 1);
+            for xx in lo..=hi {
+                let kv = k[(xx as i64 - x as i64 + r) as usize];
+                let v = src[xx];
+                for c in 0..4 {
+                    acc[c] += kv * v[c];
                 }
             }
-            tmp[y * w + x] = acc;
+            *out = acc;
         }
-    }
+    });
     let mut out = vec![[0.0; 4]; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let mut acc = [0.0; 4];
-            for (t, kv) in k.iter().enumerate() {
-                let yy = y as i64 + t as i64 - r;
-                if yy >= 0 && (yy as usize) < h {
-                    let v = tmp[yy as usize * w + x];
-                    for c in 0..4 {
-                        acc[c] += kv * v[c];
-                    }
+    super::render::par_chunks(&mut out, w, 0, |y, row| {
+        let lo = (y as i64 - r).max(0) as usize;
+        let hi = ((y as i64 + r) as usize).min(h - 1);
+        for yy in lo..=hi {
+            let kv = k[(yy as i64 - y as i64 + r) as usize];
+            let src = &tmp[yy * w..(yy + 1) * w];
+            for (o, v) in row.iter_mut().zip(src) {
+                for c in 0..4 {
+                    o[c] += kv * v[c];
                 }
             }
-            out[y * w + x] = acc;
         }
-    }
+    });
     out
 }
 

@@ -27,6 +27,8 @@ fn fast_render_matches_the_brute_force_reference() {
     let c = render_vs_reference_check(&RigRenderOptions::default()).unwrap();
     eprintln!("{c:?}");
     assert_eq!(c.cases.len(), 3);
+    // The sparse frame walks; the dense ones use the transport cache.
+    assert_eq!(c.cases.iter().map(|c| c.transport).collect::<Vec<_>>(), [false, true, true], "{c:?}");
     assert!(c.render_rel_error_vs_reference < REFERENCE_BOUND_REL, "{c:?}");
     assert!(c.render_error_vs_reference_sigma < REFERENCE_BOUND_SIGMA, "{c:?}");
 }
@@ -302,7 +304,8 @@ fn a_black_frame_without_black_light_renders_black() {
 #[test]
 #[ignore]
 fn frame_timing_full_size() {
-    let t = frame_timing(1024, 768, 2, &RigRenderOptions::default()).unwrap();
+    let frames = std::env::var("FRAMES").ok().and_then(|v| v.parse().ok()).unwrap_or(32);
+    let t = frame_timing(1024, 768, frames, &RigRenderOptions::default()).unwrap();
     eprintln!("{t:?}");
 }
 
@@ -313,4 +316,78 @@ fn frame_timing_crop() {
     let t = frame_timing(32, 24, 1, &RigRenderOptions::default()).unwrap();
     let (r, n) = (super::shade::RAYS.load(Relaxed), super::shade::NODES.load(Relaxed));
     eprintln!("{t:?} rays/pt {} nodes/pt {}", r as f64 / t.shading_points as f64, n as f64 / t.shading_points as f64);
+}
+
+#[test]
+#[ignore]
+fn transport_diagnostics() {
+    let args: Vec<f64> = std::env::var("CUTS").unwrap_or("0.08,0.25".into()).split(',').map(|v| v.parse().unwrap()).collect();
+    for p in args.chunks(2) {
+        let o = RigRenderOptions { cut_opening_angle_rad: p[0], cut_lobe_opening_fraction: p[1], ..RigRenderOptions::default() };
+        let s = std::time::Instant::now();
+        let c = render_vs_reference_check(&o).unwrap();
+        eprintln!("{p:?}: {:?} in {:?}", c.cases.iter().map(|c| (c.name, c.rel_error, c.sigma_error)).collect::<Vec<_>>(), s.elapsed());
+    }
+    if std::env::var("TIMING").is_ok() {
+        let rig = PreparedRig::new(RigWorld::default()).unwrap();
+        let _ = rig.geometry_tree();
+        let mut cam = RigWorld::default_camera("c", 64, 48, 2.0 * ((384.0f64 / 3000.0) * 48.0 / 768.0).atan(), [0.35, 0.92, -0.25]).unwrap();
+        cam.body = rig.world().cameras[0].body.clone();
+        let mut w = rig.world().clone();
+        w.cameras[0] = cam;
+        let rig = PreparedRig::new(w).unwrap();
+        let o = RigRenderOptions { cut_opening_angle_rad: args[0], cut_lobe_opening_fraction: args[1], ..RigRenderOptions::default() };
+        let cache = rig.prepare_pose(0, &nalgebra::Isometry3::identity(), &o).unwrap();
+        let st = cache.stats();
+        eprintln!("{st:?} rays/pt {}", st.setup_shadow_rays as f64 / st.shading_points as f64);
+        let t = std::time::Instant::now();
+        let s = rig.screen_radiance(&DriveFrame::Uniform([0.5; 3])).unwrap();
+        eprintln!("screen radiance {:?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let _ = cache.render_frame(&s).unwrap();
+        eprintln!("render frame {:?}", t.elapsed());
+    }
+}
+
+#[test]
+fn owned_pose_cache_matches_the_borrowed_one_and_the_walk() {
+    let rig = std::sync::Arc::new(PreparedRig::new(small_world()).unwrap());
+    let screen = rig.screen_radiance(&DriveFrame::Uniform([0.6, 0.5, 0.4])).unwrap();
+    let o = RigRenderOptions::default();
+    let owned: OwnedPoseCache = rig.prepare_pose_owned(0, &checks_pose(), &o).unwrap();
+    let borrowed = rig.prepare_pose(0, &checks_pose(), &o).unwrap();
+    assert!(owned.uses_transport(&screen));
+    let (a, b) = (owned.render_frame(&screen).unwrap(), borrowed.render_frame(&screen).unwrap());
+    assert_eq!(a, b);
+    // The cached cut agrees with the per-frame walk to the reference bound's order.
+    let walk = owned.render_with(&screen, ShadeMode::TreeWalk).unwrap();
+    let (num, den) = a.radiance_rel.iter().zip(&walk.radiance_rel).fold((0.0, 0.0), |(n, d), (x, y)| (n + (0..3).map(|c| (x[c] - y[c]).powi(2)).sum::<f64>(), d + (0..3).map(|c| y[c] * y[c]).sum::<f64>()));
+    assert!(den > 0.0 && (num / den).sqrt() < REFERENCE_BOUND_REL, "{}", (num / den).sqrt());
+    let st = owned.stats();
+    assert!(st.transport_entries > 0 && st.transport_bytes > 0 && st.shading_points > 0, "{st:?}");
+    // Without the cache every frame walks.
+    let off = rig.prepare_pose(0, &checks_pose(), &RigRenderOptions { transport_cache: false, ..o }).unwrap();
+    assert!(!off.uses_transport(&screen));
+    assert_eq!(off.render_frame(&screen).unwrap(), walk);
+}
+
+#[test]
+fn transport_options_are_refused_by_name() {
+    let rig = PreparedRig::new(small_world()).unwrap();
+    let bad = RigRenderOptions { cut_opening_angle_rad: -1.0, ..RigRenderOptions::default() };
+    assert!(field_of(rig.prepare_pose(0, &checks_pose(), &bad).err().unwrap()).contains("cut_opening_angle_rad"));
+    let bad = RigRenderOptions { object_visibility_rad: f64::NAN, ..RigRenderOptions::default() };
+    assert!(field_of(rig.prepare_pose(0, &checks_pose(), &bad).err().unwrap()).contains("object_visibility_rad"));
+}
+
+/// The dry-run preset at 160 × 120 (the default camera's whole view): setup and
+/// frames, and its error against the reference.
+#[test]
+#[ignore]
+fn dry_run_preset_speed_and_error() {
+    let o = RigRenderOptions::dry_run();
+    let t = frame_timing_with_fov(160, 120, 2.0 * (384.0f64 / 3000.0).atan(), 5, &o).unwrap();
+    eprintln!("{t:?}");
+    let c = render_vs_reference_check(&o).unwrap();
+    eprintln!("{c:?}");
 }

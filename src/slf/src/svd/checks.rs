@@ -62,6 +62,7 @@ pub fn online_error(a: &DMatrix<f64>, config: OnlineSvdConfig, order: &[usize], 
             None => svd.update(j, &col)?,
         }
     }
+    svd.finish()?;
     let mut back = DMatrix::zeros(a.nrows(), a.ncols());
     for j in 0..a.ncols() {
         // A column still pending was never added: its error is its whole norm, so a

@@ -122,6 +122,7 @@ fn imputed_columns_cost_little_and_none_is_lost() {
         }
     }
     assert!(pending_seen, "the first masked column arrives before the basis can fill it");
+    svd.finish().unwrap();
     assert_eq!(svd.pending_count(), 0, "every column was filled and added");
     let mut back = DMatrix::zeros(100, 60);
     for j in 0..60 {
@@ -136,6 +137,34 @@ fn imputed_columns_cost_little_and_none_is_lost() {
 }
 
 #[test]
+fn a_stream_with_no_complete_column_bootstraps_its_basis() {
+    // Four smooth terms and the constant offset: rank 5, fitted at rank 5 (a rank
+    // below the data's makes the hidden block an extrapolation of what was dropped).
+    let a = patch_matrix(90, 48, 4, 0.005, 8);
+    let rank = 5;
+    let complete = relative_error(&online_reconstruction(&a, OnlineSvdConfig::new(rank), &(0..48).collect::<Vec<_>>()), &a);
+    let mut svd = OnlineSvd::new(90, OnlineSvdConfig::new(rank)).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for j in 0..48 {
+        let start = rng.random_range(0..70);
+        let known: Vec<bool> = (0..90).map(|i| !(start..start + 20).contains(&i)).collect();
+        let col: Vec<f32> = a.column(j).iter().map(|x| *x as f32).collect();
+        svd.update_masked(j, &col, &known).unwrap();
+    }
+    svd.finish().unwrap();
+    assert_eq!(svd.pending_count(), 0);
+    let mut back = DMatrix::zeros(90, 48);
+    for j in 0..48 {
+        let col = svd.reconstruct(j).unwrap();
+        for i in 0..90 {
+            back[(i, j)] = col[i] as f64;
+        }
+    }
+    let masked = relative_error(&back, &a);
+    assert!(masked <= 1.5 * complete.max(0.005), "masked {masked} vs complete {complete}");
+}
+
+#[test]
 fn bad_columns_are_refused_with_their_reason() {
     let mut svd = OnlineSvd::new(3, OnlineSvdConfig::new(1)).unwrap();
     assert_eq!(svd.update(0, &[1.0, 2.0]), Err(SvdError::ColumnLength { expected: 3, found: 2 }));
@@ -145,3 +174,5 @@ fn bad_columns_are_refused_with_their_reason() {
     // A masked NaN is ignored: it is missing, not wrong.
     assert!(svd.update_masked(0, &[1.0, f32::NAN, 2.0], &[true, false, true]).is_ok());
 }
+
+

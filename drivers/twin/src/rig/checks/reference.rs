@@ -1,5 +1,8 @@
 //! `render_rel_error_vs_reference`: the fast path against the brute-force reference on
 //! one pose, for a single lit pixel, a lit region and a whole probe (rig-ideal frames).
+//! With the default options the single lit pixel takes the per-frame walk (a sparse
+//! frame) and the region and the probe the pose's transport cache (transport.rs), so
+//! both fast paths are measured; `ReferenceCase::transport` says which one ran.
 //! Both use the same camera samples (pixel centres), so the figure measures the light
 //! integral, not pixel aliasing. The relative error is ‖fast − ref‖₂ / ‖ref‖₂ over all
 //! pixels and channels; the σ figure is the worst pixel's |fast − ref| in units of the
@@ -26,6 +29,8 @@ pub const REFERENCE_BOUND_SIGMA: f64 = 0.3;
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceCase {
     pub name: &'static str,
+    /// The fast render came from the pose's transport cache (else the per-frame walk).
+    pub transport: bool,
     pub rel_error: f64,
     pub sigma_error: f64,
 }
@@ -94,7 +99,7 @@ pub fn render_vs_reference_check(options: &RigRenderOptions) -> Result<Reference
         let fast = cache.render_frame(screen)?;
         let reference = cache.render_with(screen, crate::rig::render::ShadeMode::Reference { emitter_sub_samples: 1 })?;
         let (rel_error, sigma_error) = compare(&fast.radiance_rel, &reference.radiance_rel);
-        cases.push(ReferenceCase { name, rel_error, sigma_error });
+        cases.push(ReferenceCase { name, transport: cache.uses_transport(screen), rel_error, sigma_error });
     }
     Ok(ReferenceCheck {
         render_rel_error_vs_reference: cases.iter().map(|c| c.rel_error).fold(0.0, f64::max),

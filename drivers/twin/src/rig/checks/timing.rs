@@ -20,18 +20,28 @@ pub struct FrameTiming {
     pub pose_setup_ms: f64,
     pub per_frame_render_ms: f64,
     pub shading_points: usize,
+    /// Cached cut entries per shading point (0 without the transport cache).
+    pub mean_nodes_per_point: f64,
+    /// The pose cache's transport entries, bytes.
+    pub transport_bytes: usize,
     pub triangles: usize,
     pub width_px: u32,
     pub height_px: u32,
 }
 
 pub fn frame_timing(width_px: u32, height_px: u32, frames: u32, options: &RigRenderOptions) -> Result<FrameTiming, RigError> {
+    // The default camera's pixel size, so a smaller camera is a central crop.
+    let fov = 2.0 * ((384.0f64 / 3000.0) * height_px as f64 / 768.0).atan();
+    frame_timing_with_fov(width_px, height_px, fov, frames, options)
+}
+
+/// `frame_timing` with camera 0's vertical field of view given: the default camera's
+/// whole view at a small size is `2 atan(384 / 3000)` (a dry run's coarse camera).
+pub fn frame_timing_with_fov(width_px: u32, height_px: u32, fov: f64, frames: u32, options: &RigRenderOptions) -> Result<FrameTiming, RigError> {
     if frames == 0 {
         return Err(invalid("frames", frames, "time at least one frame"));
     }
     let mut world = RigWorld::default();
-    // Same field of view as the default camera, at the asked size.
-    let fov = 2.0 * ((384.0f64 / 3000.0) * height_px as f64 / 768.0).atan();
     let body = world.cameras[0].body.clone();
     world.cameras[0] = RigWorld::default_camera("cam0", width_px, height_px, fov, [0.35, 0.92, -0.25])?;
     world.cameras[0].body = body;
@@ -65,6 +75,8 @@ pub fn frame_timing(width_px: u32, height_px: u32, frames: u32, options: &RigRen
         pose_setup_ms: setup,
         per_frame_render_ms: per_frame,
         shading_points: cache.shading_point_count(),
+        mean_nodes_per_point: cache.stats().mean_nodes_per_point,
+        transport_bytes: cache.stats().transport_bytes,
         triangles,
         width_px,
         height_px,
