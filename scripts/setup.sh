@@ -6,8 +6,9 @@ cd "$(dirname "$0")/.."
 
 # System packages the crates need (../shared/design/build-notes.md): serialport needs
 # libudev; the AprilTag bindings need Debian's libapriltag and clang for bindgen; the
-# headless projector renders on Mesa's software Vulkan (lavapipe).
-packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1)
+# headless projector renders on Mesa's software Vulkan (lavapipe); the SLF figures
+# light the twin's object with a CC0 probe from blender-data (courtyard.exr).
+packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1 blender-data)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

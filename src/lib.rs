@@ -13,3 +13,4 @@ pub mod records;
 pub mod rig_state;
 pub mod runner;
 pub mod twin_devices;
+pub mod twin_world;

@@ -25,6 +25,7 @@ fn main() -> ExitCode {
         Command::Report(a) => cli::report::run(a),
         Command::Devices(a) => cli::devices_cmd::run(a, g),
         Command::Bench(a) => cli::bench_cmd::run(a),
+        Command::ExportScene(a) => cli::export_cmd::run(a, g),
         Command::Sim(a) => cli::sim_cmd::run(a),
     };
     match result {

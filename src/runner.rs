@@ -2,6 +2,7 @@
 //! (every one simulated in a dry run), the clock, and the recovery a resume needs.
 //! The CLI, the tests and the benchmarks all start runs through here.
 
+pub use crate::engine::replay::DrySimulator;
 use crate::engine::replay::{read_plan_file, replay, PlanFile, ReplayError, PLAN_FILE, PLAN_FILE_FORMAT_VERSION};
 use crate::engine::session::initial_pan_tilt;
 use crate::engine::{
@@ -18,6 +19,7 @@ use std::path::Path;
 use std::sync::Arc;
 use vilcap_api::{Clock, PanTiltPosition, VirtualClock, WallClock, WireLog};
 use vilcap_scene::rig::RigFile;
+use vilcap_scene::world::World;
 use vilcap_scene::{ContentHash, LoadedRig};
 use vilcap_sim::{build_sim_rig, SimHandles};
 
@@ -54,6 +56,12 @@ pub struct RunOptions {
     /// Called with the simulated devices' handles before the session starts (tests
     /// inject faults through it; a real rig has none).
     pub on_sim_devices: Option<Box<dyn FnOnce(&SimHandles) + Send>>,
+    /// Which simulator a new dry run uses; `None`: the twin when the rig has a
+    /// `[world]`, else the plain simulators. A resumed run uses the one its
+    /// `plan.json` recorded, whatever this says.
+    pub dry_simulator: Option<DrySimulator>,
+    /// How the twin renders (its dry-run preset by default).
+    pub twin_render: crate::twin_world::TwinRenderOptions,
 }
 
 impl Default for RunOptions {
@@ -67,6 +75,8 @@ impl Default for RunOptions {
             storage: Arc::new(RealStorage),
             threads: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
             on_sim_devices: None,
+            dry_simulator: None,
+            twin_render: crate::twin_world::TwinRenderOptions::dry_run(),
         }
     }
 }
@@ -78,6 +88,8 @@ pub struct RunResult {
     pub sim: Option<SimHandles>,
     /// Clock time the session took (virtual in a dry run).
     pub clock_secs: f64,
+    /// The simulator a dry run ran on (`None` for a capture).
+    pub simulator: Option<DrySimulator>,
 }
 
 pub fn software() -> Software {
@@ -113,13 +125,31 @@ struct Devices {
     virtual_clock: Option<VirtualClock>,
 }
 
-/// The devices a rig names. A dry run simulates every one on a virtual clock; a real
-/// capture builds each from its driver (`real_devices`) on the wall clock.
-fn devices_for(rig: &RigFile, dry_run: bool, seed: u64, initial: PanTiltPosition, wire_log: Option<&Path>) -> Result<Devices, RunError> {
-    if dry_run {
+/// What a dry run simulates: which simulator, and for the twin the rig's resolved
+/// world and how to render it.
+struct DryRunSim<'a> {
+    simulator: DrySimulator,
+    world: Option<&'a World>,
+    twin_render: &'a crate::twin_world::TwinRenderOptions,
+    threads: usize,
+}
+
+/// The devices a rig names. A dry run simulates every one on a virtual clock (plain,
+/// or the twin rendering the rig's world); a real capture builds each from its driver
+/// (`real_devices`) on the wall clock.
+fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: PanTiltPosition, wire_log: Option<&Path>) -> Result<Devices, RunError> {
+    if let Some(dry) = dry {
         let vc = VirtualClock::new();
         let clock: Arc<dyn Clock> = Arc::new(vc.clone());
-        let sim = build_sim_rig(rig, seed, initial, clock.clone());
+        let sim = match dry.simulator {
+            DrySimulator::Plain => build_sim_rig(rig, seed, initial, clock.clone()),
+            DrySimulator::Twin => {
+                let world = dry.world.ok_or_else(|| RunError::Rig(crate::twin_world::TwinWorldError::NoWorld { rig: rig.name.clone() }.to_string()))?;
+                let twin = crate::twin_world::twin_world(rig, world, dry.twin_render, dry.threads).map_err(RunError::Rig)?;
+                let (sim, _twin_handles) = crate::twin_devices::build_twin_rig(rig, seed, initial, clock.clone(), &twin, dry.threads).map_err(|e| RunError::Rig(format!("rig {}: {e}", rig.name)))?;
+                sim
+            }
+        };
         return Ok(Devices {
             set: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
             sim: Some(sim.handles),
@@ -155,9 +185,23 @@ pub fn start_run(plan: &Plan, rig: &LoadedRig, runs_root: &Path, dry_run: bool, 
 /// log can go there from the start).
 pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, opts: RunOptions) -> Result<RunResult, RunError> {
     let _lock = lock_run(&run)?;
+    let simulator = match opts.dry_simulator {
+        Some(s) => s,
+        None if rig.world.is_some() => DrySimulator::Twin,
+        None => DrySimulator::Plain,
+    };
+    if dry_run && simulator == DrySimulator::Twin && rig.world.is_none() {
+        return Err(RunError::Rig(crate::twin_world::TwinWorldError::NoWorld { rig: rig.rig.name.clone() }.to_string()));
+    }
     // The plan first: from the moment it is on disk the folder is a run that
     // `recover` and `resume` can finish, whatever happens next.
-    let plan_file = PlanFile { format_version: PLAN_FILE_FORMAT_VERSION, dry_run, plan: plan.clone() };
+    let plan_file = PlanFile {
+        format_version: PLAN_FILE_FORMAT_VERSION,
+        dry_run,
+        dry_simulator: simulator,
+        rig_folder: rig.folder.clone(),
+        plan: plan.clone(),
+    };
     let plan_json = serde_json::to_vec_pretty(&plan_file).map_err(|e| RunError::Rig(format!("serialising the plan: {e}")))?;
     write_atomic(&*opts.storage, &run.abs(PLAN_FILE), &plan_json)?;
     write_atomic(&*opts.storage, &run.abs(RIG_COPY), rig.text.as_bytes())?;
@@ -167,12 +211,14 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
         Some(state) => state.pan_tilt,
         None => park_position(&rig.rig),
     };
-    let devices = devices_for(&rig.rig, dry_run, plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
+    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads };
+    let devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
+    tracing::info!("{}", if dry_run { format!("dry run on {}", simulator.describe()) } else { "capture on the rig's devices".to_string() });
     let name = run.name.clone();
     let (setup, sim, clock) = setup(run.clone(), plan.clone(), rig.rig.clone(), devices, dry_run, opts);
     let started = clock.now();
     let outcome = Session::start_new(setup, &name)?;
-    Ok(RunResult { run, outcome, sim, clock_secs: clock.now().secs_since(started) })
+    Ok(RunResult { run, outcome, sim, clock_secs: clock.now().secs_since(started), simulator: dry_run.then_some(simulator) })
 }
 
 fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, mut opts: RunOptions) -> (SessionSetup, Option<SimHandles>, Arc<dyn Clock>) {
@@ -215,6 +261,29 @@ pub fn run_rig(run: &RunDir, plan: &Plan) -> Result<RigFile, RunError> {
         return Err(RunError::Rig(format!("{}: hashes to {hash}, but the run was planned on {}", path.display(), plan.rig_sha256)));
     }
     RigFile::parse(&text, &path.display().to_string()).map_err(|e| RunError::Rig(e.to_string()))
+}
+
+/// The run's rig copy's `[world]`, resolved for the twin: the object's `mesh_file`
+/// relative to the folder the rig was first loaded from (`plan.json` records it).
+fn run_world(run: &RunDir, rig: &RigFile, folder: Option<&Path>) -> Result<Option<World>, RunError> {
+    let Some(spec) = &rig.world else { return Ok(None) };
+    let path = run.abs(RIG_COPY);
+    let text = std::fs::read_to_string(&path).map_err(|e| RecordsError::io(&path, "read rig copy", e))?;
+    let world = World::resolve(spec, rig, folder, &text, &path.display().to_string()).map_err(|e| RunError::Rig(e.to_string()))?;
+    Ok(Some(world))
+}
+
+/// The devices a recorded run runs on again: for a dry run the simulator `plan.json`
+/// recorded (the twin's world from the run's rig copy), else the rig's drivers.
+fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64, initial: PanTiltPosition, opts: Option<&RunOptions>) -> Result<Devices, RunError> {
+    let world = match (plan_file.dry_run, plan_file.dry_simulator) {
+        (true, DrySimulator::Twin) => run_world(run, rig, plan_file.rig_folder.as_deref())?,
+        _ => None,
+    };
+    let defaults = crate::twin_world::TwinRenderOptions::dry_run();
+    let threads = opts.map_or(1, |o| o.threads);
+    let dry = DryRunSim { simulator: plan_file.dry_simulator, world: world.as_ref(), twin_render: opts.map_or(&defaults, |o| &o.twin_render), threads };
+    devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))
 }
 
 /// Close a crashed run's records (torn last line, partial pose, orphaned files) and
@@ -275,8 +344,8 @@ fn manifest_state(exit: ExitStatus) -> RunState {
 pub fn make_rig_safe(run: &RunDir) -> Result<(), RunError> {
     let replayed = replay(run)?;
     let rig = run_rig(run, &replayed.plan)?;
-    let dry_run = is_dry_run(run)?;
-    let d = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress), Some(&run.abs(WIRE_LOG)))?;
+    let plan_file = read_plan_file(run)?;
+    let d = recorded_devices(run, &rig, &plan_file, replayed.plan.seed, initial_pan_tilt(&replayed.progress), None)?;
     let active = crate::engine::devices::bring_up(d.set, &d.clock).map_err(|e| RunError::Rig(e.to_string()))?;
     crate::engine::devices::cleanup(
         active,
@@ -285,10 +354,6 @@ pub fn make_rig_safe(run: &RunDir) -> Result<(), RunError> {
     )
     .map_err(|e| RunError::Rig(e.to_string()))?;
     Ok(())
-}
-
-fn is_dry_run(run: &RunDir) -> Result<bool, RunError> {
-    Ok(read_plan_file(run)?.dry_run)
 }
 
 /// Continue a run from its last committed pose, recovering it first if its last
@@ -313,8 +378,13 @@ pub fn resume_run(run: &RunDir, opts: RunOptions) -> Result<RunResult, RunError>
         return Err(RunError::Complete { run: run.path.display().to_string() });
     }
     let rig = run_rig(run, &replayed.plan)?;
-    let dry_run = is_dry_run(run)?;
-    let devices = devices_for(&rig, dry_run, replayed.plan.seed, initial_pan_tilt(&replayed.progress), Some(&run.abs(WIRE_LOG)))?;
+    let plan_file = read_plan_file(run)?;
+    let dry_run = plan_file.dry_run;
+    let simulator = dry_run.then_some(plan_file.dry_simulator);
+    let devices = recorded_devices(run, &rig, &plan_file, replayed.plan.seed, initial_pan_tilt(&replayed.progress), Some(&opts))?;
+    if let Some(s) = simulator {
+        tracing::info!("resumed dry run on {} (as recorded in {PLAN_FILE})", s.describe());
+    }
     let (setup, sim, clock) = setup(run.clone(), replayed.plan.clone(), rig, devices, dry_run, opts);
     let started = clock.now();
     let outcome = if replayed.started {
@@ -322,5 +392,5 @@ pub fn resume_run(run: &RunDir, opts: RunOptions) -> Result<RunResult, RunError>
     } else {
         Session::start_over(setup, &run.name)?
     };
-    Ok(RunResult { run: run.clone(), outcome, sim, clock_secs: clock.now().secs_since(started) })
+    Ok(RunResult { run: run.clone(), outcome, sim, clock_secs: clock.now().secs_since(started), simulator })
 }

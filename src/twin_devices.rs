@@ -20,10 +20,12 @@ pub struct TwinHandles {
     pub cameras: Vec<TwinCameraHandle>,
 }
 
-/// What the twin's cameras look at: a renderer of the world, and its true kinematics.
+/// What the twin's cameras look at: a renderer of the world, its true kinematics, and
+/// each camera's vignetting (`1 − V` at the farthest corner; by camera index, missing = 0).
 pub struct TwinWorld {
     pub renderer: Arc<dyn SceneRenderer>,
     pub kinematics: PanTiltKinematics,
+    pub vignetting_corner_fraction: Vec<f64>,
 }
 
 struct PanTiltPose {
@@ -61,6 +63,7 @@ pub fn build_twin_rig(
     for (index, spec) in rig.cameras.iter().enumerate() {
         let mut config = TwinCameraConfig::from_rig(spec, &physics, index, seed)?;
         config.threads = threads.max(1);
+        config.vignetting_at_corner = world.vignetting_corner_fraction.get(index).copied().unwrap_or(0.0);
         let camera = TwinCamera::new(config, pose.clone(), screen.clone(), world.renderer.clone(), clock.clone());
         camera_handles.push(SimCameraHandle(Arc::new(camera.handle())));
         twin_handles.push(camera.handle());

@@ -2,6 +2,8 @@
 
 pub mod engine;
 pub mod figure;
+pub mod slf;
+pub mod slf_data;
 pub mod twin;
 
 pub use figure::{Bound, Figure, Kind};
@@ -10,14 +12,16 @@ pub use figure::{Bound, Figure, Kind};
 pub enum Area {
     Engine,
     Twin,
+    Slf,
 }
 
 impl Area {
-    pub const ALL: [Area; 2] = [Area::Engine, Area::Twin];
+    pub const ALL: [Area; 3] = [Area::Engine, Area::Twin, Area::Slf];
     pub fn name(self) -> &'static str {
         match self {
             Area::Engine => "engine",
             Area::Twin => "twin",
+            Area::Slf => "slf",
         }
     }
 }
@@ -28,5 +32,6 @@ pub fn run_area(area: Area, accuracy: bool, timing: bool) -> Result<Vec<Figure>,
     match area {
         Area::Engine => engine::figures(accuracy, timing, scratch.path()),
         Area::Twin => twin::figures(accuracy, timing),
+        Area::Slf => slf::figures(accuracy, timing),
     }
 }

@@ -5,6 +5,7 @@
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use vilcap_twin::ground_truth as gt;
+use vilcap_twin::rig::{checks as rig_checks, RigRenderOptions};
 
 /// Photosites per signal level (the issue asks for at least 10⁵).
 pub const NOISE_SAMPLES_PER_LEVEL: usize = 100_000;
@@ -17,6 +18,9 @@ pub const PREVIEW_ACCURACY_SIZE_PX: u32 = 128;
 /// The Reference mode's integration error: Reference at the default light grid against
 /// one twice as fine, pixel centres.
 pub const REFERENCE_ERROR_SIZE_PX: u32 = 48;
+/// frame_ms: the issue's camera frame, averaged over this many frames of one pose
+/// (a pose of six levels over a handful of regions, with its black frames).
+pub const FRAME_TIMING_FRAMES: u32 = 32;
 
 pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     let mut out = Vec::new();
@@ -37,10 +41,26 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("ground_truth_reference_mc_rel_error", reference.rel_error, "ratio", Bound::AtMost(0.002), Kind::Accuracy));
         let preview = gt::ground_truth_preview_rel_error(PREVIEW_ACCURACY_SIZE_PX).map_err(|e| e.to_string())?;
         out.push(Figure::new("ground_truth_preview_rel_error", preview.rel_error, "ratio", Bound::AtMost(0.01), Kind::Accuracy));
+
+        // The near-field rig renderer.
+        let ff = rig_checks::form_factor_check().map_err(|e| e.to_string())?;
+        out.push(Figure::new("form_factor_rel_error", ff.form_factor_rel_error, "ratio", Bound::AtMost(0.003), Kind::Accuracy));
+        let mirror = rig_checks::mirror_reflection_check().map_err(|e| e.to_string())?;
+        out.push(Figure::new("mirror_reflection_error_px", mirror.mirror_reflection_error_px, "px", Bound::AtMost(0.1), Kind::Accuracy));
+        out.push(Figure::new("mirror_flux_rel_error", mirror.mirror_flux_rel_error, "ratio", Bound::AtMost(0.01), Kind::Accuracy));
+        out.push(Figure::new("mirror_spot_size_px", mirror.spot_size_px, "px", Bound::AtMost(0.1), Kind::Accuracy));
+        let reference = rig_checks::render_vs_reference_check(&RigRenderOptions::default()).map_err(|e| e.to_string())?;
+        out.push(Figure::new("render_rel_error_vs_reference", reference.render_rel_error_vs_reference, "ratio", Bound::AtMost(0.005), Kind::Accuracy));
+        out.push(Figure::new("render_error_vs_reference_sigma", reference.render_error_vs_reference_sigma, "sigma", Bound::AtMost(0.3), Kind::Accuracy));
     }
     if timing {
         let preview = gt::ground_truth_preview_secs(PREVIEW_TIMING_SIZE_PX).map_err(|e| e.to_string())?;
         out.push(Figure::new("ground_truth_preview_secs", preview.preview_secs, "s", Bound::AtMost(1.0), Kind::Timing));
+        let timing = rig_checks::frame_timing(1024, 768, FRAME_TIMING_FRAMES, &RigRenderOptions::default()).map_err(|e| e.to_string())?;
+        out.push(Figure::new("frame_ms", timing.frame_ms, "ms", Bound::AtMost(100.0), Kind::Timing));
+        out.push(Figure::new("frame_pose_setup_ms", timing.pose_setup_ms, "ms", Bound::Reported, Kind::Timing));
+        out.push(Figure::new("frame_per_frame_ms", timing.per_frame_render_ms, "ms", Bound::Reported, Kind::Timing));
+        out.push(Figure::new("frame_triangles", timing.triangles as f64, "triangles", Bound::Reported, Kind::Timing));
     }
     Ok(out)
 }

@@ -57,8 +57,26 @@ pub enum Command {
     Devices(DevicesArgs),
     /// Print the figures every issue asks for, each measured now.
     Bench(BenchArgs),
+    /// Write the twin's scene (object, material, probe, cameras, screen, light paths,
+    /// the board's pose per planned view) for an independent renderer: docs/scene-export.md.
+    ExportScene(ExportArgs),
     /// Run a device simulator on its own, on wall time (for trying a driver or another program against it).
     Sim(SimArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The sequence file (TOML) whose views are exported; the embedded demo when absent.
+    pub sequence: Option<PathBuf>,
+    /// The folder to write (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A lat-long EXR probe in the project's convention; a built-in sky and sun when absent.
+    #[arg(long)]
+    pub probe: Option<PathBuf>,
+    /// The probe is in Blender's convention (flipped left-right): convert it.
+    #[arg(long, requires = "probe")]
+    pub blender_probe: bool,
 }
 
 #[derive(Debug, Args)]
@@ -80,6 +98,10 @@ pub struct RunArgs {
     /// Name of the run folder (`<name>-<id>`); the sequence's name by default.
     #[arg(long)]
     pub name: Option<String>,
+    /// Run on the plain simulators (no rendering: a fast schedule check) instead of
+    /// the digital twin, which renders the rig's `[world]` when it has one.
+    #[arg(long)]
+    pub plain_sim: bool,
 }
 
 #[derive(Debug, Args)]
@@ -136,6 +158,7 @@ pub enum BenchArea {
     All,
     Engine,
     Twin,
+    Slf,
 }
 
 #[derive(Debug, Args)]

@@ -12,6 +12,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         BenchArea::All => Area::ALL.to_vec(),
         BenchArea::Engine => vec![Area::Engine],
         BenchArea::Twin => vec![Area::Twin],
+        BenchArea::Slf => vec![Area::Slf],
     };
     let (accuracy, timing) = match (args.accuracy, args.timing) {
         (false, false) => (true, true),

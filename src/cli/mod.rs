@@ -5,6 +5,7 @@ pub mod bench_cmd;
 pub mod control_cmd;
 pub mod devices_cmd;
 pub mod exit;
+pub mod export_cmd;
 pub mod load;
 pub mod logging;
 pub mod plan_cmd;

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use vilcap::engine::{send_to_file, ControlAction, ControlInbox, ControlRequest, PauseBehavior};
 use vilcap::plan::summary::hms;
 use vilcap::records::{RealStorage, RunDir};
-use vilcap::runner::{is_live, make_rig_safe, recover_run, resume_run, start_run_in, RunOptions, RunResult};
+use vilcap::runner::{is_live, make_rig_safe, recover_run, resume_run, start_run_in, DrySimulator, RunOptions, RunResult};
 
 /// Ctrl-C: the first asks for a pause at the next checkpoint, a second within 10 s aborts.
 fn install_ctrl_c(tx: Sender<ControlRequest>) {
@@ -74,10 +74,13 @@ fn report(result: &RunResult, planned_secs: f64, wall: Instant) -> ExitCode {
         wall.elapsed().as_secs_f64(),
         result.run.path.display()
     );
+    if let Some(s) = result.simulator {
+        println!("  simulated on {}", s.describe());
+    }
     exit::for_status(o.exit)
 }
 
-fn start(sequence: Option<&std::path::Path>, name: Option<&str>, global: &Global, dry_run: bool) -> Result<ExitCode> {
+fn start(sequence: Option<&std::path::Path>, name: Option<&str>, global: &Global, dry_run: bool, simulator: Option<DrySimulator>) -> Result<ExitCode> {
     let wall = Instant::now();
     let (plan, rig) = load_plan(sequence, global, dry_run)?;
     let run = RunDir::create(&global.runs_root, name.unwrap_or(&plan.sequence_name))?;
@@ -91,17 +94,18 @@ fn start(sequence: Option<&std::path::Path>, name: Option<&str>, global: &Global
         plan.totals.frames,
         hms(plan.totals.eta_secs)
     );
-    let opts = options(global, plan.totals.poses);
+    let opts = RunOptions { dry_simulator: simulator, ..options(global, plan.totals.poses) };
     let result = start_run_in(run, &plan, &rig, dry_run, opts)?;
     Ok(report(&result, plan.totals.eta_secs, wall))
 }
 
 pub fn dry_run(args: &RunArgs, global: &Global) -> Result<ExitCode> {
-    start(args.sequence.as_deref(), args.name.as_deref(), global, true)
+    let simulator = args.plain_sim.then_some(DrySimulator::Plain);
+    start(args.sequence.as_deref(), args.name.as_deref(), global, true, simulator)
 }
 
 pub fn capture(args: &CaptureArgs, global: &Global) -> Result<ExitCode> {
-    start(Some(&args.sequence), args.name.as_deref(), global, false)
+    start(Some(&args.sequence), args.name.as_deref(), global, false, None)
 }
 
 pub fn resume(args: &ResumeArgs, global: &Global) -> Result<ExitCode> {

@@ -49,11 +49,41 @@ pub enum ReplayError {
     BadPlan { path: String, reason: String },
 }
 
-/// What `plan.json` holds: the plan as compiled, and whether it runs on simulators.
+/// Which simulator a dry run runs on. Recorded in `plan.json` so that a resumed or
+/// recovered run takes the same one (its records then equal an uninterrupted run's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DrySimulator {
+    /// The digital twin: cameras render the rig's `[world]` through the sensor model.
+    Twin,
+    /// The plain simulators: timing and a flat picture, no rendering (fast schedule
+    /// checks). Run folders written before the choice existed ran on these.
+    #[default]
+    Plain,
+}
+
+impl DrySimulator {
+    pub fn describe(self) -> &'static str {
+        match self {
+            DrySimulator::Twin => "the digital twin (rendered camera frames)",
+            DrySimulator::Plain => "the plain simulators (no rendering)",
+        }
+    }
+}
+
+/// What `plan.json` holds: the plan as compiled, whether it runs on simulators, and
+/// on which.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PlanFile {
     pub format_version: u32,
     pub dry_run: bool,
+    /// Meaningful for dry runs only; absent in older run folders (= plain).
+    #[serde(default)]
+    pub dry_simulator: DrySimulator,
+    /// The folder the rig file was loaded from (where the twin finds the object's
+    /// `mesh_file` again on resume); none for an embedded rig.
+    #[serde(default)]
+    pub rig_folder: Option<std::path::PathBuf>,
     pub plan: Plan,
 }
 

@@ -98,7 +98,7 @@ fn the_binary_killed_at_ten_seeded_points_recovers_and_resumes_to_the_same_recor
     let seq = seq.to_str().unwrap();
 
     let reference_root = tmp.path().join("reference");
-    assert!(vilcap(&reference_root, &["dry-run", seq], None).success());
+    assert!(vilcap(&reference_root, &["dry-run", "--plain-sim", seq], None).success());
     let reference = RunDir::open(&only_run(&reference_root)).unwrap();
     let expected = comparable_records(&reference).unwrap();
     let expected_files = files_under(&reference.path);
@@ -107,7 +107,7 @@ fn the_binary_killed_at_ten_seeded_points_recovers_and_resumes_to_the_same_recor
     for (point, k) in seeded_points() {
         let root = tmp.path().join(format!("{point}-{k}"));
         let at = format!("{point}:{k}");
-        let crashed = vilcap(&root, &["dry-run", seq], Some(&at));
+        let crashed = vilcap(&root, &["dry-run", "--plain-sim", seq], Some(&at));
         assert!(!crashed.success(), "{at}: the hook must kill the run");
         let run = only_run(&root);
         let run_arg = run.to_str().unwrap();

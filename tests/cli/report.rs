@@ -8,6 +8,9 @@ fn a_report_of_the_demo_dry_run_counts_every_pose_and_frame_and_writes_its_plots
     let runs = tmp.path().join("runs");
     let out = vilcap_cmd(&runs, &["dry-run"]).output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    // The README's main command renders on the digital twin by default.
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("simulated on the digital twin (rendered camera frames)"), "{said}");
     let run = only_run(&runs);
     let png = tmp.path().join("plots");
     let out = vilcap_cmd(&runs, &["report", run.to_str().unwrap(), "--png", png.to_str().unwrap()]).output().unwrap();

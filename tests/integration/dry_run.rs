@@ -1,6 +1,6 @@
 //! The demo dry run, end to end through the real engine on the plain simulators.
 
-use crate::support::demo_plan;
+use crate::support::{demo_plan, plain};
 use vilcap::records::{read_journal, Document, ExitStatus};
 use vilcap::runner::{start_run, RunOptions};
 
@@ -8,7 +8,7 @@ use vilcap::runner::{start_run, RunOptions};
 fn the_demo_dry_run_completes_every_pose_and_its_schedule_matches_the_plan() {
     let tmp = tempfile::tempdir().unwrap();
     let (plan, rig) = demo_plan();
-    let result = start_run(&plan, &rig, tmp.path(), true, RunOptions::default()).unwrap();
+    let result = start_run(&plan, &rig, tmp.path(), true, plain()).unwrap();
     assert_eq!(result.outcome.exit, ExitStatus::Done, "{}", result.outcome.reason);
     assert_eq!(result.outcome.poses_done, plan.totals.poses);
     let journal = read_journal(&result.run.journal_path()).unwrap();
@@ -32,7 +32,7 @@ fn one_and_two_worker_threads_give_the_same_records_bit_for_bit() {
     let (plan, rig) = demo_plan();
     let run_with = |threads: usize| {
         let tmp = tempfile::tempdir().unwrap();
-        let r = start_run(&plan, &rig, tmp.path(), true, RunOptions { threads, ..RunOptions::default() }).unwrap();
+        let r = start_run(&plan, &rig, tmp.path(), true, RunOptions { threads, ..plain() }).unwrap();
         assert_eq!(r.outcome.exit, ExitStatus::Done);
         (vilcap::records::comparable_records(&r.run).unwrap(), tmp)
     };

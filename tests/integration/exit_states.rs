@@ -1,7 +1,7 @@
 //! The rig's device state after every kind of exit, read from the simulators'
 //! handles (device states, not logs), and the run's manifest.
 
-use crate::support::{retry_busy, start_session_on_sim, two_poses_plan};
+use crate::support::{plain, retry_busy, start_session_on_sim, two_poses_plan};
 use vilcap::engine::{ControlAction, ControlRequest, Observation, Observer, ObserverAction, PauseBehavior, SuspendPolicy};
 use vilcap::records::{read_journal, read_manifest, Document, ExitStatus, RunDir, RunState};
 use vilcap::runner::{resume_run, start_run, RunOptions};
@@ -32,7 +32,7 @@ fn run_with(action: Option<(usize, usize, ControlAction)>) -> (RunDir, ExitStatu
     let opts = RunOptions {
         observer: action.map(|(pose, step, a)| request_at(pose, step, a)),
         pause: PauseBehavior::Exit,
-        ..Default::default()
+        ..plain()
     };
     let r = start_run(&plan, &rig, &tmp.path().join("runs"), true, opts).unwrap();
     let sim = r.sim.expect("a dry run hands back its simulators");
@@ -138,7 +138,7 @@ fn a_pause_exit_leaves_the_rig_safe_where_the_last_pose_ended() {
     assert_eq!(m.state, RunState::Paused);
     assert_eq!(m.poses_done, 1);
     // It resumes to the end from there.
-    let r = retry_busy(|| resume_run(&run, RunOptions::default())).unwrap();
+    let r = retry_busy(|| resume_run(&run, plain())).unwrap();
     assert_eq!(r.outcome.exit, ExitStatus::Done, "{}", r.outcome.reason);
     assert_safe("resumed after pause", r.sim.as_ref().unwrap());
     assert_at("resumed after pause", r.sim.as_ref().unwrap(), deg(0.0, 0.0));

@@ -2,7 +2,7 @@
 //! interrupted, then resume it to the end: the records and the pose files are the
 //! same as an uninterrupted run's.
 
-use crate::support::{act_at, exr_contents, retry_busy, single_run_dir, tree_hashes, two_poses_plan};
+use crate::support::{plain, act_at, exr_contents, retry_busy, single_run_dir, tree_hashes, two_poses_plan};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -31,7 +31,7 @@ struct Reference {
 
 fn reference(plan: &Plan, rig: &LoadedRig, root: &std::path::Path) -> Reference {
     let seen = Arc::new(AtomicUsize::new(0));
-    let opts = RunOptions { observer: Some(act_at(0, seen.clone(), || ObserverAction::Continue)), ..Default::default() };
+    let opts = RunOptions { observer: Some(act_at(0, seen.clone(), || ObserverAction::Continue)), ..plain() };
     let r = start_run(plan, rig, root, true, opts).unwrap();
     assert_eq!(r.outcome.exit, ExitStatus::Done, "{}", r.outcome.reason);
     assert_eq!(r.outcome.poses_done, 3);
@@ -56,7 +56,7 @@ fn interrupted_then_resumed(plan: &Plan, rig: &LoadedRig, root: &std::path::Path
         Kind::Abort => ObserverAction::Request(ControlRequest::new(ControlAction::Abort, "test")),
         Kind::Crash => ObserverAction::Crash,
     };
-    let opts = RunOptions { observer: Some(act_at(k, seen.clone(), act)), pause: PauseBehavior::Exit, ..Default::default() };
+    let opts = RunOptions { observer: Some(act_at(k, seen.clone(), act)), pause: PauseBehavior::Exit, ..plain() };
     let first = start_run(plan, rig, root, true, opts);
     let fired = seen.load(Ordering::SeqCst) >= k;
     let run = match (kind, first) {
@@ -100,7 +100,7 @@ fn interrupted_then_resumed(plan: &Plan, rig: &LoadedRig, root: &std::path::Path
             break;
         }
         assert!(sessions < 4, "{kind:?}@{k}: not done after {sessions} sessions");
-        let r = retry_busy(|| resume_run(&run, RunOptions::default())).unwrap_or_else(|e| panic!("{kind:?}@{k}: resume {sessions}: {e}"));
+        let r = retry_busy(|| resume_run(&run, plain())).unwrap_or_else(|e| panic!("{kind:?}@{k}: resume {sessions}: {e}"));
         sessions += 1;
         assert_eq!(r.outcome.exit, ExitStatus::Done, "{kind:?}@{k}: resumed session exited {:?} ({})", r.outcome.exit, r.outcome.reason);
     }
@@ -196,7 +196,7 @@ fn identical_dry_runs_write_byte_identical_pose_files() {
     let (plan, rig) = two_poses_plan(tmp.path());
     let runs: Vec<BTreeMap<String, String>> = (0..4)
         .map(|i| {
-            let r = start_run(&plan, &rig, &tmp.path().join(format!("r{i}")), true, RunOptions::default()).unwrap();
+            let r = start_run(&plan, &rig, &tmp.path().join(format!("r{i}")), true, plain()).unwrap();
             assert_eq!(r.outcome.exit, ExitStatus::Done);
             tree_hashes(&r.run.path.join("poses"))
         })

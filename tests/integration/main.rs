@@ -7,3 +7,4 @@ mod engine_states;
 mod exit_states;
 mod interruptions;
 mod suspend;
+mod twin;

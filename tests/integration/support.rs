@@ -150,7 +150,7 @@ pub fn start_session_on_sim(
         pause: vilcap::engine::PauseBehavior::Exit,
         threads: 2,
         on_sim_devices: Some(Box::new(before)),
-        ..Default::default()
+        ..plain()
     };
     let r = vilcap::runner::start_run(plan, rig, runs_root, true, opts).unwrap_or_else(|e| panic!("dry run: {e}"));
     (r.run, r.sim.expect("a dry run has simulated devices"), Ok(r.outcome))
@@ -172,4 +172,11 @@ pub fn retry_busy<T>(mut f: impl FnMut() -> Result<T, vilcap::runner::RunError>)
             other => return other,
         }
     }
+}
+
+/// Run options for the engine's tests: the plain simulators, chosen explicitly. These
+/// tests check the engine's logic (states, records, interruptions), not the pictures,
+/// and the plain simulators keep them fast; the twin has its own tests (twin.rs).
+pub fn plain() -> vilcap::runner::RunOptions {
+    vilcap::runner::RunOptions { dry_simulator: Some(vilcap::runner::DrySimulator::Plain), ..Default::default() }
 }

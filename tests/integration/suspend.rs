@@ -4,11 +4,11 @@
 //! the simulated devices itself (`support::start_session_on_sim`) to hold the
 //! camera's handle during the run: `runner::start_run` offers no way to reach them.
 
-use crate::support::{retry_busy, start_session_on_sim, two_poses_plan};
+use crate::support::{plain, retry_busy, start_session_on_sim, two_poses_plan};
 use std::sync::{Arc, Mutex};
 use vilcap::engine::{Observation, ObserverAction, SuspendPolicy};
 use vilcap::records::{comparable_records, read_journal, read_manifest, Document, ExitStatus, InterruptionKind, RunState};
-use vilcap::runner::{start_run, RunOptions};
+use vilcap::runner::start_run;
 use vilcap_api::LifecycleState;
 use vilcap_sim::SimHandles;
 
@@ -99,7 +99,7 @@ fn a_camera_link_cut_mid_pose_suspends_and_the_run_completes_as_if_uninterrupted
 
     // Same records as a run that never lost its camera.
     let (plan, rig) = two_poses_plan(tmp.path());
-    let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, RunOptions::default()).unwrap();
+    let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, plain()).unwrap();
     assert_eq!(straight.outcome.exit, ExitStatus::Done);
     assert_eq!(comparable_records(&run).unwrap(), comparable_records(&straight.run).unwrap());
 
@@ -136,10 +136,10 @@ fn a_link_that_never_comes_back_gives_up_and_the_failed_cleanup_is_broken() {
 
     // With the cable back (fresh devices), the broken run resumes to the records of
     // a run that never lost its camera.
-    let r = retry_busy(|| vilcap::runner::resume_run(&run, RunOptions::default())).unwrap();
+    let r = retry_busy(|| vilcap::runner::resume_run(&run, plain())).unwrap();
     assert_eq!(r.outcome.exit, ExitStatus::Done, "{}", r.outcome.reason);
     let (plan, rig) = two_poses_plan(tmp.path());
-    let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, RunOptions::default()).unwrap();
+    let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, plain()).unwrap();
     assert_eq!(comparable_records(&run).unwrap(), comparable_records(&straight.run).unwrap());
 }
 
@@ -149,7 +149,7 @@ fn room_light_before_a_pose_suspends_until_it_is_gone_and_changes_no_record() {
     let tmp = tempfile::tempdir().unwrap();
     let (plan, rig) = two_poses_plan(tmp.path());
     assert!(rig.rig.suspenders.is_some(), "the sim rig checks for ambient light");
-    let reference = start_run(&plan, &rig, &tmp.path().join("reference"), true, RunOptions::default()).unwrap();
+    let reference = start_run(&plan, &rig, &tmp.path().join("reference"), true, plain()).unwrap();
     let slot: Arc<Mutex<Option<SimHandles>>> = Arc::new(Mutex::new(None));
     let (slot2, slot3) = (slot.clone(), slot.clone());
     let checks = Arc::new(Mutex::new(Vec::new()));

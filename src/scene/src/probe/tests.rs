@@ -286,18 +286,21 @@ fn flipped_u_converts_to_the_mirrored_convention() {
 }
 
 #[test]
-fn blender_studiolight_reads_if_present() {
-    // Debian's blender-data; not required. A real DWAB float file must decode to a
-    // 2:1 probe with finite, non-negative, not-all-zero texels.
-    let dir = std::path::Path::new("/usr/share/blender/datafiles/studiolights/world");
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
-    let Some(path) = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| p.extension().is_some_and(|x| x == "exr"))
-    else {
-        return;
-    };
-    let probe = read_probe_exr(&path).expect("studiolight reads");
+fn a_blender_studiolight_reads_and_its_bad_texels_are_reported() {
+    // Debian's blender-data (scripts/setup.sh installs it: the SLF figures use this
+    // probe). A real DWAB float file decodes to a 2:1 probe; its few slightly negative
+    // texels (lossy compression) are refused by the strict reader, and the sanitising
+    // reader zeroes them and says how many and where.
+    let path = std::path::Path::new("/usr/share/blender/datafiles/studiolights/world/courtyard.exr");
+    assert!(path.exists(), "{} is missing: run scripts/setup.sh (blender-data)", path.display());
+    let strict = read_probe_exr(path);
+    let (probe, report) = read_probe_exr_sanitized(path).expect("studiolight reads");
     assert_eq!(probe.width(), 2 * probe.height());
     assert!(probe.sphere_integral().iter().all(|x| *x > 0.0));
+    if report.is_clean() {
+        assert!(strict.is_ok(), "a clean file must pass the strict reader");
+    } else {
+        assert!(strict.is_err(), "the strict reader must refuse what the sanitiser had to fix");
+        assert!(report.first_negative.is_some() || report.first_nan.is_some() || report.first_infinite.is_some());
+    }
 }

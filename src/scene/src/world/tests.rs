@@ -32,7 +32,7 @@ fn message(r: Result<World, InputError>) -> String {
 }
 
 #[test]
-fn the_twin_rig_loads_with_its_world_and_the_sim_rig_without_one() {
+fn the_twin_and_sim_rigs_load_with_their_worlds() {
     let loaded = LoadedRig::load(&twin_dir().join("rig.toml")).unwrap();
     let world = loaded.world.as_ref().expect("resolved world");
     assert_eq!(world.object_source, "builtin:default-object");
@@ -50,8 +50,9 @@ fn the_twin_rig_loads_with_its_world_and_the_sim_rig_without_one() {
     let scan = world.scan_mesh().unwrap();
     assert!(scan.triangles.len() < world.object_mesh.triangles.len());
 
+    // The sim rig's world is what the demo's dry run renders on the twin.
     let sim = LoadedRig::load(&twin_dir().join("../sim/rig.toml")).unwrap();
-    assert!(sim.rig.world.is_none() && sim.world.is_none());
+    assert!(sim.rig.world.is_some() && sim.world.is_some());
 }
 
 #[test]
@@ -74,7 +75,7 @@ fn refuses_the_object_inside_the_projector_beam() {
 
 #[test]
 fn refuses_a_camera_inside_the_object() {
-    let text = edit("position_m = [0.0, -0.6, 0.2]", "position_m = [0.0, 0.01, 0.05]");
+    let text = edit("position_m = [0.0, 0.85, -0.42]", "position_m = [0.0, 0.01, 0.05]");
     assert_eq!(
         message(resolve(&text, None)),
         "twin/rig.toml:45:1: cameras[0].position_m: camera `cam0` at [0.000, 0.010, 0.050] m is inside the object's bounding sphere (centre [0.018, -0.033, 0.043] m, radius 0.050 m) at pan -151.0°, tilt -22.2° [contradiction]"

@@ -1,0 +1,75 @@
+//! The rig file's world as the renderer's: what is refused, and the exactness of the
+//! uniform-frame shortcut and of the box filter on a uniform pixel frame.
+
+use super::*;
+use std::sync::Arc;
+use vilcap_api::{FrameContent, ProjectorFrame};
+use vilcap_scene::LoadedRig;
+use vilcap_twin::devices::{RenderRequest, SceneRenderer};
+use vilcap_twin::rig::DriveFrame;
+
+fn sim_rig() -> LoadedRig {
+    LoadedRig::from_embedded(crate::embedded::SIM_RIG_NAME, crate::embedded::SIM_RIG, crate::embedded::SIM_CALIBRATION).unwrap()
+}
+
+#[test]
+fn bounces_the_renderer_does_not_model_are_refused_with_the_field() {
+    let rig = sim_rig();
+    let mut world = rig.world.clone().unwrap();
+    world.spec.light_paths.path_depth = 3;
+    let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
+    assert!(e.starts_with("rig sim: world.light_paths.path_depth: 3 asks for bounces"), "{e}");
+    world.spec.light_paths.path_depth = 1;
+    world.spec.light_paths.object_interreflection = true;
+    let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
+    assert!(e.starts_with("rig sim: world.light_paths.object_interreflection:"), "{e}");
+    world.spec.light_paths.object_interreflection = false;
+    assert!(rig_world(&rig.rig, &world, 3).unwrap_err().to_string().contains("does not divide by the decimation 3"));
+}
+
+fn frame(content: FrameContent) -> ProjectorFrame {
+    ProjectorFrame { frame_code: 1, width: 1024, height: 768, content }
+}
+
+#[test]
+fn uniform_frames_from_the_white_render_equal_direct_renders() {
+    let rig = sim_rig();
+    let world = rig.world.as_ref().unwrap();
+    let pose = world.world_from_board(0.3, 0.1);
+    let renderer = TwinRenderer::new(
+        rig_world(&rig.rig, world, 4).unwrap(),
+        &TwinRenderOptions { render: vilcap_twin::rig::RigRenderOptions { threads: 2, ..TwinRenderOptions::dry_run().render }, ..TwinRenderOptions::dry_run() },
+        &[0.5],
+        (1024, 768),
+        [0.0, 0.0, 0.05],
+    )
+    .unwrap();
+    let render = |screen: Option<&ProjectorFrame>| renderer.render(&RenderRequest { camera_index: 0, world_from_board: &pose, screen }).unwrap();
+    let grey = frame(FrameContent::Uniform([0.5, 0.25, 0.75]));
+    let shortcut = render(Some(&grey));
+
+    // The same frame rendered directly through a pose cache of its own.
+    let prepared: &Arc<vilcap_twin::rig::PreparedRig> = renderer.prepared();
+    let options = vilcap_twin::rig::RigRenderOptions { psf_sigma_px: Some(0.5), threads: 2, ..TwinRenderOptions::dry_run().render };
+    let cache = prepared.prepare_pose_owned(0, &pose, &options).unwrap();
+    let screen = prepared.screen_radiance(&DriveFrame::Uniform([0.5, 0.25, 0.75])).unwrap();
+    let direct = cache.render_frame(&screen).unwrap();
+    let s = 1.0 / renderer.white_reference_rel();
+    let mut worst: f64 = 0.0;
+    let peak = direct.radiance_rel.iter().flat_map(|v| v.iter()).fold(0.0f64, |a, b| a.max(*b)) * s;
+    assert!(peak > 0.05, "the object is lit: {peak}");
+    for (a, b) in shortcut.pixels().iter().zip(&direct.radiance_rel) {
+        for c in 0..3 {
+            worst = worst.max((a[c] - b[c] * s).abs());
+        }
+    }
+    // A direct render sums each frame's light in f32 (transport.rs): the shortcut
+    // agrees to that rounding (measured ≈ 2e-7 of the peak).
+    assert!(worst <= 1e-6 * peak, "shortcut vs direct: {worst} (peak {peak})");
+
+    // A pixel frame of the same drive goes through the box filter and the full render.
+    let pixels: Arc<[f32]> = (0..1024 * 768).flat_map(|_| [0.5f32, 0.25, 0.75]).collect::<Vec<_>>().into();
+    let filtered = render(Some(&frame(FrameContent::Pixels(pixels))));
+    let worst = shortcut.pixels().iter().zip(filtered.pixels()).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs())).fold(0.0, f64::max);
+    assert!(worst <= 2e-6 * peak, "box-filtered uniform pixels vs uniform: {worst} (peak {peak})");
+}
