@@ -6,7 +6,7 @@ use std::sync::Arc;
 use nalgebra::Isometry3;
 
 use super::error::RigError;
-use super::radiance::{flat_field, screen_radiance, DriveFrame, ScreenRadiance};
+use super::radiance::{flat_field, screen_radiance_with, DriveFrame, ScreenRadiance, ScreenTables};
 use super::screen::{compute_footprints, ScreenFootprints};
 use super::vecm::{normalized, point, sub};
 use super::transport::GeometryTree;
@@ -19,6 +19,8 @@ pub struct PreparedRig {
     pub(crate) bvh: Option<Bvh>,
     pub(crate) footprints: Arc<ScreenFootprints>,
     pub(crate) gain: Vec<f64>,
+    /// What every frame's L_s reuses (radiance.rs).
+    pub(crate) screen_tables: ScreenTables,
     /// The frame-independent screen tree of the transport cache, built on first use.
     pub(crate) geometry: std::sync::OnceLock<GeometryTree>,
 }
@@ -30,7 +32,8 @@ impl PreparedRig {
         let bvh = world.object.as_ref().map(|o| Bvh::build(&o.mesh)).transpose()?;
         let footprints = Arc::new(compute_footprints(&world));
         let gain = flat_field(&world, &footprints);
-        Ok(PreparedRig { world, bvh, footprints, gain, geometry: std::sync::OnceLock::new() })
+        let screen_tables = ScreenTables::new(&world, &footprints, &gain);
+        Ok(PreparedRig { world, bvh, footprints, gain, screen_tables, geometry: std::sync::OnceLock::new() })
     }
 
     /// The screen's geometry tree (transport.rs), built once per rig on first use.
@@ -53,7 +56,7 @@ impl PreparedRig {
 
     /// L_s of a drive frame (radiance.rs).
     pub fn screen_radiance(&self, frame: &DriveFrame) -> Result<ScreenRadiance, RigError> {
-        screen_radiance(&self.world, &self.footprints, &self.gain, frame)
+        screen_radiance_with(&self.world, &self.footprints, &self.gain, &self.screen_tables, frame)
     }
 
     /// Rig-ideal: the intended screen radiance per projector pixel.

@@ -63,6 +63,12 @@ pub struct RigRenderOptions {
     pub cut_opening_angle_rad: f64,
     /// The cached cut's opening angle inside a GGX lobe, as a fraction of α.
     pub cut_lobe_opening_fraction: f64,
+    /// The cached cut's opening angle where a node's cone passes near an analytic
+    /// occluder (camera bodies) or its bounding sphere straddles the horizon is at most
+    /// this, then halved (the children's-centroid visibility test and the horizon
+    /// clamp are only as good as the node is small). Independent of
+    /// `cut_opening_angle_rad`, so a coarse cut keeps shadow edges and the terminator.
+    pub cut_edge_opening_rad: f64,
     /// Frames with at most this many lit projector pixels take the per-frame walk.
     pub exact_walk_max_lit_pixels: usize,
     /// Object self-occlusion in the cached cut is tested per node below this angular
@@ -83,10 +89,13 @@ impl Default for RigRenderOptions {
             threads: 0,
             seed: 1,
             transport_cache: true,
-            // At 0.06 and above the lit-region case of the reference check exceeds
-            // its 0.3 σ bound (0.56 σ); at 0.04 the cut matches the walk's accuracy.
-            cut_opening_angle_rad: 0.04,
-            cut_lobe_opening_fraction: 0.16,
+            // The lit-region case of the reference check broke at θ ≥ 0.06 (0.56 σ)
+            // only through nodes near the camera bodies' shadows and at the horizon,
+            // whose size was tied to θ; with those capped by `cut_edge_opening_rad`
+            // it is 0.20 σ at θ = 0.08 (and 0.1), lobe 0.25 (0.36 σ at lobe 0.32).
+            cut_opening_angle_rad: 0.08,
+            cut_lobe_opening_fraction: 0.25,
+            cut_edge_opening_rad: 0.04,
             exact_walk_max_lit_pixels: 256,
             object_visibility_rad: 0.3,
         }
@@ -104,6 +113,9 @@ impl RigRenderOptions {
             lobe_opening_fraction: 0.3,
             cut_opening_angle_rad: 0.25,
             cut_lobe_opening_fraction: 0.6,
+            // Edges as coarse as the rest (0.04 here: lit region 8.5 σ → 0.6 σ, but
+            // 5× the cut entries and 3× the setup).
+            cut_edge_opening_rad: 0.25,
             ..RigRenderOptions::default()
         }
     }
@@ -245,6 +257,55 @@ pub(crate) fn par_chunks<T: Send>(out: &mut [T], row_len: usize, threads: usize,
     });
 }
 
+/// `par_chunks` with one record per row: `f(row, row_slice, record)`.
+pub(crate) fn par_chunks_with<T: Send, R: Send>(out: &mut [T], row_len: usize, records: &mut [R], threads: usize, f: impl Fn(usize, &mut [T], &mut R) + Sync) {
+    if out.is_empty() || row_len == 0 {
+        return;
+    }
+    let rows = out.len().div_ceil(row_len);
+    assert_eq!(records.len(), rows, "one record per row");
+    let n = thread_count(threads).min(rows);
+    if n <= 1 || out.len() < 4096 {
+        for (y, (r, rec)) in out.chunks_mut(row_len).zip(records.iter_mut()).enumerate() {
+            f(y, r, rec);
+        }
+        return;
+    }
+    let per = rows.div_ceil(n);
+    std::thread::scope(|s| {
+        for (b, (block, recs)) in out.chunks_mut(per * row_len).zip(records.chunks_mut(per)).enumerate() {
+            let f = &f;
+            s.spawn(move || {
+                for (i, (r, rec)) in block.chunks_mut(row_len).zip(recs.iter_mut()).enumerate() {
+                    f(b * per + i, r, rec);
+                }
+            });
+        }
+    });
+}
+
+/// Reusable large scratch buffers of a per-frame computation: a fresh allocation of a
+/// few MB costs more in page faults than the arithmetic that fills it. `take` gives a
+/// buffer of the asked length whose contents are unspecified (the caller overwrites
+/// every element); `put` gives it back (a few are kept).
+#[derive(Debug, Default)]
+pub(crate) struct Scratch<T>(std::sync::Mutex<Vec<Vec<T>>>);
+
+impl<T: Copy + Default> Scratch<T> {
+    pub(crate) fn take(&self, len: usize) -> Vec<T> {
+        let mut v = self.0.lock().unwrap_or_else(|e| e.into_inner()).pop().unwrap_or_default();
+        v.resize(len, T::default());
+        v
+    }
+
+    pub(crate) fn put(&self, v: Vec<T>) {
+        let mut pool = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if pool.len() < 4 {
+            pool.push(v);
+        }
+    }
+}
+
 fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
     if o.samples_per_axis == 0 || o.samples_per_axis > 64 {
         return Err(invalid("samples_per_axis", o.samples_per_axis, "must be in 1..=64"));
@@ -263,6 +324,9 @@ fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
     }
     if !(o.object_visibility_rad >= 0.0 && o.object_visibility_rad < 2.0) {
         return Err(invalid("object_visibility_rad", o.object_visibility_rad, "must be in [0, 2)"));
+    }
+    if !(o.cut_edge_opening_rad > 0.0 && o.cut_edge_opening_rad < 1.0) {
+        return Err(invalid("cut_edge_opening_rad", o.cut_edge_opening_rad, "must be in (0, 1)"));
     }
     if !(o.cut_lobe_opening_fraction > 0.0 && o.cut_lobe_opening_fraction < 1.0) {
         return Err(invalid("cut_lobe_opening_fraction", o.cut_lobe_opening_fraction, "must be in (0, 1)"));
@@ -372,7 +436,7 @@ impl PreparedRig {
             shade_points.extend(p);
         }
         let transport = options.transport_cache.then(|| {
-            let params = CutParams { theta_rad: options.cut_opening_angle_rad, lobe_fraction: options.cut_lobe_opening_fraction, object_visibility_rad: options.object_visibility_rad };
+            let params = CutParams { theta_rad: options.cut_opening_angle_rad, edge_theta_rad: options.cut_edge_opening_rad, lobe_fraction: options.cut_lobe_opening_fraction, object_visibility_rad: options.object_visibility_rad };
             Transport::build(self, &scene, &shade_points, params, options.threads)
         });
         Ok(PoseTerms { camera: cam, rows, object_mask, shade_points, transport })
@@ -447,7 +511,7 @@ impl PoseCache<'_> {
     /// Whether `render_frame` shades `screen` from the transport cache (dense frames)
     /// rather than by the per-frame walk (sparse frames, or no cache).
     pub fn uses_transport(&self, screen: &ScreenRadiance) -> bool {
-        self.transport.is_some() && screen.radiance_rel.iter().filter(|l| super::vecm::weight(**l) > 0.0).count() > self.options.exact_walk_max_lit_pixels
+        self.transport.is_some() && screen.radiance_rel.iter().filter(|l| super::vecm::weight(**l) > 0.0).take(self.options.exact_walk_max_lit_pixels + 1).count() > self.options.exact_walk_max_lit_pixels
     }
 
     pub fn render_frame(&self, screen: &ScreenRadiance) -> Result<RigImage, RigError> {
@@ -459,7 +523,8 @@ impl PoseCache<'_> {
         if (screen.width_px(), screen.height_px()) != (fp.width_px, fp.height_px) || screen.radiance_rel.len() != fp.pixels.len() {
             return Err(RigError::Size { what: "screen radiance", got_w: screen.width_px(), got_h: screen.height_px(), want_w: fp.width_px, want_h: fp.height_px });
         }
-        let lit = screen.radiance_rel.iter().filter(|l| super::vecm::weight(**l) > 0.0).count();
+        // Only whether the frame has more than the sparse limit of lit pixels matters.
+        let lit = screen.radiance_rel.iter().filter(|l| super::vecm::weight(**l) > 0.0).take(self.options.exact_walk_max_lit_pixels + 1).count();
         let cached = match (mode, &self.transport) {
             (ShadeMode::Fast, Some(t)) if lit > self.options.exact_walk_max_lit_pixels => Some(t),
             _ => None,
@@ -511,6 +576,9 @@ impl PoseCache<'_> {
             }
             (row, records)
         });
+        if let Some(m) = moments {
+            self.rig.geometry_tree().scratch.put(m.values);
+        }
         let mut image: Vec<[f64; 3]> = Vec::with_capacity((w * h) as usize);
         let mut records = Vec::new();
         for (r, rec) in rows {
@@ -578,5 +646,20 @@ fn splat(image: &mut [[f64; 3]], w: u32, h: u32, at: [f64; 2], v: [f64; 3], sigm
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+impl PoseCache<'_> {
+    /// Test access: the shading point a camera pixel's first stratum shades, with the
+    /// transport cache and the pose's scene.
+    pub(crate) fn debug_point(&self, x: u32, y: u32) -> Option<(usize, &ShadePoint)> {
+        self.rows[y as usize].iter().find_map(|(px, _, t)| match t {
+            Term::Shade(k) if *px == x => Some((*k as usize, &self.shade_points[*k as usize])),
+            _ => None,
+        })
+    }
+    pub(crate) fn debug_transport(&self) -> Option<&Transport> {
+        self.transport.as_ref()
     }
 }

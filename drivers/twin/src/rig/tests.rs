@@ -391,3 +391,198 @@ fn dry_run_preset_speed_and_error() {
     let c = render_vs_reference_check(&o).unwrap();
     eprintln!("{c:?}");
 }
+
+/// This process's user + system CPU time, ms (10 ms ticks).
+fn cpu_ms() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let f: Vec<&str> = s.rsplit_once(')').map_or("", |r| r.1).split_whitespace().collect();
+    let ticks: f64 = f.get(11).and_then(|v| v.parse().ok()).unwrap_or(0.0) + f.get(12).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    ticks * 10.0
+}
+
+/// Per-frame fixed cost at the default 1024 × 768 projector, by phase (a tiny camera
+/// so the pose setup is short): screen radiance (Uniform, Image), moments, a frame.
+#[test]
+#[ignore]
+fn frame_phase_timings() {
+    use std::time::Instant;
+    let reps: u32 = std::env::var("REPS").ok().and_then(|v| v.parse().ok()).unwrap_or(8);
+    let t = frame_timing(16, 12, 1, &RigRenderOptions::default()).unwrap();
+    eprintln!("16 × 12: {t:?}");
+    let rig = PreparedRig::new(RigWorld::default()).unwrap();
+    let _ = rig.geometry_tree();
+    let (w, h) = (rig.footprints().width_px, rig.footprints().height_px);
+    let image = DriveFrame::Image { width_px: w, height_px: h, drive_rgb: (0..w * h).map(|i| { let v = (i % 251) as f64 / 250.0; [v, 0.8 * v, 1.0 - v] }).collect() };
+    let only = std::env::var("ONLY").unwrap_or_default();
+    let time = |name: &str, f: &dyn Fn()| {
+        if !name.contains(only.as_str()) {
+            return;
+        }
+        f();
+        let (mut best, t, cpu0) = (f64::INFINITY, Instant::now(), cpu_ms());
+        for _ in 0..reps {
+            let s = Instant::now();
+            f();
+            best = best.min(s.elapsed().as_secs_f64() * 1e3);
+        }
+        let cpu = cpu_ms() - cpu0;
+        eprintln!("{name}: mean {:.2} ms, best {best:.2} ms, process CPU {:.2} ms per call", t.elapsed().as_secs_f64() * 1e3 / reps as f64, cpu / reps as f64);
+    };
+    time("screen_radiance Uniform", &|| { let _ = rig.screen_radiance(&DriveFrame::Uniform([0.5, 0.4, 0.3])).unwrap(); });
+    time("screen_radiance Image", &|| { let _ = rig.screen_radiance(&image).unwrap(); });
+    let s = rig.screen_radiance(&image).unwrap();
+    time("moments", &|| { let _ = super::transport::NodeMoments::build(rig.geometry_tree(), &s, 0); });
+}
+
+/// The lit-region case of the reference check at a coarser cut: the worst pixel, and
+/// per entry of its shading point's cut the approximation against the exact sum over
+/// the node's pixels (CUT = θ, default 0.08).
+#[test]
+#[ignore]
+fn lit_region_cut_diagnostic() {
+    use std::sync::Arc;
+    use vilcap_scene::material::Material;
+    let theta: f64 = std::env::var("CUT").ok().and_then(|v| v.parse().ok()).unwrap_or(0.08);
+    let material = Material::new([0.5, 0.4, 0.3], [0.04; 3], 0.2).unwrap();
+    let world = RigWorld {
+        projector: RigWorld::default_projector(128, 96).unwrap(),
+        cameras: vec![RigWorld::default_camera("ref", 32, 24, 0.1, [0.35, 0.92, -0.25]).unwrap(), RigWorld::default_camera("other", 32, 24, 0.1, [-0.35, 0.92, 0.25]).unwrap()],
+        object: Some(RigObject { mesh: vilcap_scene::mesh::builtin::uv_sphere(0.04, 32, 16), surface: RigSurface::Material(Arc::new(material)), reference_point_board_m: [0.0; 3] }),
+        ..RigWorld::default()
+    };
+    let rig = PreparedRig::new(world).unwrap();
+    let pose = super::checks::pose(0.2, 0.5, [0.004, 0.0, 0.008]);
+    let (w, n) = (rig.footprints().width_px, rig.footprints().pixels.len());
+    let region: Vec<[f64; 3]> = (0..n).map(|i| {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        if (20..60).contains(&x) && (16..40).contains(&y) { [1.0, 0.8, 0.6] } else { [0.0; 3] }
+    }).collect();
+    let screen = rig.intended_radiance(region).unwrap();
+    let o = RigRenderOptions { cut_opening_angle_rad: theta, ..RigRenderOptions::default() };
+    let cache = rig.prepare_pose(0, &pose, &o).unwrap();
+    let fast = cache.render_frame(&screen).unwrap();
+    let reference = cache.render_with(&screen, ShadeMode::Reference { emitter_sub_samples: 1 }).unwrap();
+    let peak = reference.radiance_rel.iter().flatten().fold(0.0f64, |m, v| m.max(*v));
+    let scale = 0.8 * 10000.0 / peak;
+    let mut ranked: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, (f, r)) in fast.radiance_rel.iter().zip(&reference.radiance_rel).enumerate() {
+        for c in 0..3 {
+            ranked.push(((f[c] - r[c]).abs() * scale / (r[c] * scale + 25.0).sqrt(), i, c));
+        }
+    }
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (s, i, c) in ranked.iter().take(8) {
+        eprintln!("pixel ({}, {}) ch {c}: {s:.3} σ, fast {:.5e} ref {:.5e} ({:.0} e)", i % 32, i / 32, fast.radiance_rel[*i][*c], reference.radiance_rel[*i][*c], reference.radiance_rel[*i][*c] * scale);
+    }
+    let (_, i, c) = ranked[0];
+    let (k, sp) = cache.debug_point((i % 32) as u32, (i / 32) as u32).unwrap();
+    eprintln!("point {k}: pos {:?} n {:?}", sp.position_m, sp.normal);
+    let t = cache.debug_transport().unwrap();
+    let tree = rig.geometry_tree();
+    let moments = super::transport::NodeMoments::build(tree, &screen, 1);
+    let scene = rig.pose_scene(&pose);
+    let (nodes, leaves) = t.range(k);
+    let mut rows = Vec::new();
+    let mut covered = vec![false; n];
+    for e in nodes {
+        let idx = t.node_index[e];
+        let panel = &tree.panels[0];
+        let (l, lv) = panel.levels.iter().enumerate().skip(1).find(|(_, lv)| lv.base <= idx && idx < lv.base + lv.width * lv.height).unwrap();
+        let j = idx - lv.base;
+        let (nx, ny) = (j % lv.width, j / lv.width);
+        let kern = t.node_kernel[e];
+        let m = moments.values[idx as usize];
+        let approx = kern[c] * m[c] + kern[3 + 2 * c] * m[3 + 2 * c] + kern[4 + 2 * c] * m[4 + 2 * c];
+        let size = 1u32 << l;
+        let mut only = vec![[0.0; 3]; n];
+        for py in ny * size..((ny + 1) * size).min(96) {
+            for px in nx * size..((nx + 1) * size).min(w) {
+                let q = (py * w + px) as usize;
+                only[q] = screen.radiance_rel[q];
+                covered[q] = true;
+            }
+        }
+        if only.iter().all(|v| v[c] == 0.0) {
+            continue;
+        }
+        let exact = super::shade::shade_reference(&scene, &rig.intended_radiance(only).unwrap(), sp, 1)[c];
+        let node = lv.nodes[j as usize];
+        let d = super::vecm::sub(node.centroid_m, sp.position_m);
+        let dist = super::vecm::norm(d);
+        let h = super::vecm::dot(sp.normal, d);
+        rows.push((approx as f64 - exact, l, nx, ny, node.radius_m / dist, h / node.radius_m, approx, exact));
+    }
+    let mut leaf_sum = 0.0;
+    for e in leaves {
+        let q = t.leaf_index[e] as usize;
+        covered[q] = true;
+        leaf_sum += f64::from(t.leaf_kernel[e][c]) * screen.radiance_rel[q][c];
+    }
+    let mut rest = vec![[0.0; 3]; n];
+    for q in 0..n {
+        if !covered[q] {
+            rest[q] = screen.radiance_rel[q];
+        }
+    }
+    let missing = super::shade::shade_reference(&scene, &rig.intended_radiance(rest).unwrap(), sp, 1)[c];
+    rows.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+    let total_err: f64 = rows.iter().map(|r| r.0).sum();
+    eprintln!("entries {} (nodes with light {}), leaves {}, leaf sum {leaf_sum:.4e}, light not in the cut {missing:.4e}, Σ node error {total_err:.4e}", t.range(k).0.len(), rows.len(), t.range(k).1.len());
+    for r in rows.iter().take(12) {
+        eprintln!("  err {:+.3e}: level {} ({}, {}) ρ/d {:.4} h/r {:+.2} approx {:.4e} exact {:.4e}", r.0, r.1, r.2, r.3, r.4, r.5, r.6, r.7);
+    }
+}
+
+/// The tabulated, f32-spread screen radiance against the direct f64 formula
+/// (radiance.rs, spread.rs), and a uniform frame against the same drive as an image.
+#[test]
+fn screen_radiance_tables_match_the_direct_formula() {
+    use vilcap_scene::calibration::Channel;
+    let rig = PreparedRig::new(small_world()).unwrap();
+    let fp = rig.footprints();
+    let (w, h, n) = (fp.width_px as usize, fp.height_px as usize, fp.pixels.len());
+    let drive: Vec<[f64; 3]> = (0..n).map(|i| [((i * 37) % 101) as f64 / 100.0, ((i * 11) % 53) as f64 / 52.0, if (i / w) % 7 < 3 { 1.0 } else { 0.0 }]).collect();
+    let got = rig.screen_radiance(&DriveFrame::Image { width_px: w as u32, height_px: h as u32, drive_rgb: drive.clone() }).unwrap();
+    let p = &rig.world().projector;
+    let m = p.mixing_camera_from_projector;
+    let ch = [Channel::Red, Channel::Green, Channel::Blue];
+    let mv = |v: [f64; 3]| -> [f64; 3] { std::array::from_fn(|r| (0..3).map(|c| m[r][c] * v[c]).sum()) };
+    let light: Vec<[f64; 3]> = drive.iter().map(|v| mv(std::array::from_fn(|c| p.response.forward(ch[c], v[c])))).collect();
+    let mean: [f64; 3] = std::array::from_fn(|c| light.iter().map(|l| l[c]).sum::<f64>() / n as f64);
+    let black = mv(p.black_leak_rel);
+    let raw: Vec<[f64; 3]> = light.iter().zip(rig.flat_field()).map(|(l, g)| std::array::from_fn(|c| g * (l[c] + black[c] + p.flare.fraction_rel * mean[c]))).collect();
+    // Direct f64 spreading (one panel): 2-D Gaussian of the masked light over the mask.
+    let s = &rig.world().screen.spreading;
+    let sigma = s.sigma_m / fp.mean_full_area_m2.sqrt();
+    let r = (3.0 * sigma).ceil() as i64;
+    let k: Vec<f64> = (-r..=r).map(|i| (-0.5 * (i as f64 / sigma).powi(2)).exp()).collect();
+    let worst = (0..n).filter(|i| fp.pixels[*i].is_some()).map(|i| {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        let (mut acc, mut norm) = ([0.0; 3], 0.0);
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (xx, yy) = (x + dx, y + dy);
+                if xx < 0 || yy < 0 || xx >= w as i64 || yy >= h as i64 || fp.pixels[(yy * w as i64 + xx) as usize].is_none() {
+                    continue;
+                }
+                let kv = k[(dx + r) as usize] * k[(dy + r) as usize];
+                let q = (yy * w as i64 + xx) as usize;
+                norm += kv;
+                for c in 0..3 {
+                    acc[c] += kv * raw[q][c];
+                }
+            }
+        }
+        (0..3).map(|c| ((1.0 - s.fraction_rel) * raw[i][c] + s.fraction_rel * acc[c] / norm - got.radiance_rel[i][c]).abs() / raw[i][c].max(1e-3)).fold(0.0, f64::max)
+    }).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "{worst}");
+    // A uniform frame is the image frame of one drive value.
+    let v = [0.5, 0.4, 0.3];
+    let uniform = rig.screen_radiance(&DriveFrame::Uniform(v)).unwrap();
+    let image = rig.screen_radiance(&DriveFrame::Image { width_px: w as u32, height_px: h as u32, drive_rgb: vec![v; n] }).unwrap();
+    for (a, b) in uniform.radiance_rel.iter().zip(&image.radiance_rel) {
+        for c in 0..3 {
+            assert!((a[c] - b[c]).abs() <= 1e-6 * a[c].max(1e-6), "{a:?} vs {b:?}");
+        }
+    }
+}

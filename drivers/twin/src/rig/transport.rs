@@ -22,7 +22,9 @@
 //! multiply-add chain per entry.
 //!
 //! The cut follows shade.rs's rules (θ, θ_lobe = fraction · α inside a GGX lobe,
-//! horizon, occluder cones, visibility agreement of the children's centroids), with
+//! horizon, occluder cones, visibility agreement of the children's centroids, except
+//! that a node straddling the horizon or near an occluder is held to
+//! ½ min(limit, θ_edge), θ_edge = `cut_edge_opening_rad`, not to ½ θ), with
 //! the geometric centroids in place of the flux-weighted ones. ∂K: the geometric
 //! factor's gradient is analytic,
 //!
@@ -69,6 +71,8 @@ pub(crate) struct PanelTree {
     pub axes: [[f64; 3]; 2],
     /// Level 0 is the pixels (nodes with area 0 are not on this panel).
     pub levels: Vec<GeoLevel>,
+    /// Per pixel: its emitting area on this panel (0 off it), for the moment pass.
+    pub leaf_area_m2: Vec<f64>,
 }
 
 /// The frame-independent screen tree (one quadtree per panel).
@@ -77,6 +81,8 @@ pub struct GeometryTree {
     pub(crate) panels: Vec<PanelTree>,
     /// Nodes of levels ≥ 1 over all panels: the length of a frame's moments.
     pub(crate) inner_nodes: u32,
+    /// Frames' moment buffers, reused (every node is overwritten per frame).
+    pub(crate) scratch: super::render::Scratch<[f32; 9]>,
 }
 
 impl GeometryTree {
@@ -99,6 +105,7 @@ impl GeometryTree {
                         _ => GeoNode::default(),
                     })
                     .collect();
+                let leaf_area_m2 = leaves.iter().map(|n| n.area_m2).collect();
                 let mut levels = vec![GeoLevel { width: w, height: h, base: u32::MAX, nodes: leaves, offset_in_parent_m: Vec::new() }];
                 while levels.last().is_some_and(|l| l.width > 1 || l.height > 1) {
                     let below = levels.last_mut().expect("at least one level");
@@ -141,10 +148,10 @@ impl GeometryTree {
                     levels.push(GeoLevel { width: nw, height: nh, base, nodes, offset_in_parent_m: Vec::new() });
                     base += nw * nh;
                 }
-                PanelTree { normal, axes, levels }
+                PanelTree { normal, axes, levels, leaf_area_m2 }
             })
             .collect();
-        GeometryTree { panels, inner_nodes: base }
+        GeometryTree { panels, inner_nodes: base, scratch: Default::default() }
     }
 
     /// Bytes held (for the memory report).
@@ -166,39 +173,53 @@ pub(crate) struct NodeMoments {
 }
 
 impl NodeMoments {
-    /// One pass up each panel's tree; rows of a level are split over threads.
+    /// One pass up each panel's tree; rows of a level are split over threads (each
+    /// node is computed alone from its children, so the thread count changes nothing).
+    /// A child that is not on the panel has zero area and zero moments, so it adds
+    /// exact zeros and needs no test.
     pub(crate) fn build(tree: &GeometryTree, screen: &ScreenRadiance, threads: usize) -> NodeMoments {
-        let mut values = vec![[0f32; 9]; tree.inner_nodes as usize];
-        let fp = &screen.footprints;
+        let mut values = tree.scratch.take(tree.inner_nodes as usize);
         for panel in &tree.panels {
             for l in 1..panel.levels.len() {
                 let (below, this) = (&panel.levels[l - 1], &panel.levels[l]);
-                let (lw, lh) = (below.width, below.height);
+                let (lw, lh) = (below.width as usize, below.height as usize);
                 let (start, len) = (this.base as usize, (this.width * this.height) as usize);
                 let (done, rest) = values.split_at_mut(start);
                 let out = &mut rest[..len];
-                let prev: &[[f32; 9]] = if l >= 2 { &done[below.base as usize..below.base as usize + (lw * lh) as usize] } else { &[] };
+                let prev: &[[f32; 9]] = if l >= 2 { &done[below.base as usize..below.base as usize + lw * lh] } else { &[] };
                 let row = this.width as usize;
+                let offsets = &below.offset_in_parent_m;
                 super::render::par_chunks(out, row, threads, |y, out_row| {
+                    let rows = [2 * y, 2 * y + 1];
                     for (x, m) in out_row.iter_mut().enumerate() {
                         let mut acc = [0f32; 9];
-                        for (cx, cy) in children_of(lw, lh, x as u32, y as u32) {
-                            let i = (cy * lw + cx) as usize;
-                            if below.nodes[i].area_m2 <= 0.0 {
+                        for cy in rows {
+                            if cy >= lh {
                                 continue;
                             }
-                            let [o1, o2] = below.offset_in_parent_m[i];
-                            let kid: [f32; 9] = if l == 1 {
-                                let a = fp.pixels[i].map_or(0.0, |f| f.area_m2);
-                                let lr = screen.radiance_rel[i];
-                                [(lr[0] * a) as f32, (lr[1] * a) as f32, (lr[2] * a) as f32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-                            } else {
-                                prev[i]
-                            };
-                            for c in 0..3 {
-                                acc[c] += kid[c];
-                                acc[3 + 2 * c] += kid[3 + 2 * c] + kid[c] * o1;
-                                acc[4 + 2 * c] += kid[4 + 2 * c] + kid[c] * o2;
+                            for cx in [2 * x, 2 * x + 1] {
+                                if cx >= lw {
+                                    continue;
+                                }
+                                let i = cy * lw + cx;
+                                let [o1, o2] = offsets[i];
+                                if l == 1 {
+                                    let a = panel.leaf_area_m2[i];
+                                    let lr = screen.radiance_rel[i];
+                                    let kid = [(lr[0] * a) as f32, (lr[1] * a) as f32, (lr[2] * a) as f32];
+                                    for c in 0..3 {
+                                        acc[c] += kid[c];
+                                        acc[3 + 2 * c] += kid[c] * o1;
+                                        acc[4 + 2 * c] += kid[c] * o2;
+                                    }
+                                } else {
+                                    let kid = &prev[i];
+                                    for c in 0..3 {
+                                        acc[c] += kid[c];
+                                        acc[3 + 2 * c] += kid[3 + 2 * c] + kid[c] * o1;
+                                        acc[4 + 2 * c] += kid[4 + 2 * c] + kid[c] * o2;
+                                    }
+                                }
                             }
                         }
                         *m = acc;
@@ -214,6 +235,9 @@ impl NodeMoments {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CutParams {
     pub theta_rad: f64,
+    /// Near an analytic occluder or across the horizon the opening angle is at most
+    /// this (then halved).
+    pub edge_theta_rad: f64,
     pub lobe_fraction: f64,
     pub object_visibility_rad: f64,
 }
@@ -243,7 +267,7 @@ impl Transport {
         self.node_index.len() + self.leaf_index.len()
     }
 
-    fn range(&self, k: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+    pub(crate) fn range(&self, k: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
         let (n0, l0) = if k == 0 { (0, 0) } else { self.ends[k - 1] };
         let (n1, l1) = self.ends[k];
         (n0 as usize..n1 as usize, l0 as usize..l1 as usize)
@@ -391,12 +415,12 @@ fn cut_for_point(scene: &PoseScene, tree: &GeometryTree, sp: &ShadePoint, p: Cut
         let limit = opening_limit(sp, d.map(|c| c / dist), p.theta_rad, p.lobe_fraction);
         let straddles = h < node.radius_m;
         let open = |stack: &mut Vec<_>| stack.extend(kids().map(|(cx, cy)| (k, level - 1, cx, cy, clear)));
-        if node.radius_m > limit * dist || (straddles && node.radius_m > 0.5 * limit * dist) {
+        if node.radius_m > limit * dist || (straddles && node.radius_m > 0.5 * limit.min(p.edge_theta_rad) * dist) {
             open(stack);
             continue;
         }
         let near = cone_near_occluder(scene, sp.position_m, node.centroid_m, node.radius_m);
-        if near && node.radius_m > 0.5 * limit * dist {
+        if near && node.radius_m > 0.5 * limit.min(p.edge_theta_rad) * dist {
             open(stack);
             continue;
         }
