@@ -199,7 +199,9 @@ fn shadow_maps_agree_with_shadow_rays_away_from_grazing_light() {
     let dirs = fibonacci(300);
     // Every fifth direction also gets a fine, filtered map.
     let bright: Vec<bool> = (0..dirs.len()).map(|j| j % 5 == 0).collect();
-    let maps = ShadowMaps::build(&mesh, &dirs, &bright, 2);
+    let fine_dirs: Vec<[f64; 3]> = dirs.iter().zip(&bright).filter(|(_, &b)| b).map(|(&d, _)| d).collect();
+    let fine_of_cell: Vec<Option<usize>> = bright.iter().scan(0, |k, &b| Some(b.then(|| (*k, *k += 1).0))).collect();
+    let maps = ShadowMaps::build(&mesh, &dirs, &fine_dirs, &fine_of_cell, 2);
     let cam = Camera::look_at(24, 24, 0.6, [0.05, -0.06, 0.12], [0.0; 3], [0.0, 0.0, 1.0]).unwrap();
     let (mut checked, mut wrong, mut shadowed) = (0usize, 0.0f64, 0usize);
     let (mut vis, mut scratch) = (Vec::new(), DimScratch::default());

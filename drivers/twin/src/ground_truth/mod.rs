@@ -49,6 +49,7 @@ mod preview;
 mod render;
 mod shade;
 mod shadow_maps;
+mod simd;
 mod source;
 
 #[cfg(test)]

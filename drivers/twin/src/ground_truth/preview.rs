@@ -1,31 +1,45 @@
 //! Preview's shading: the cell sum of mod.rs with visibility from shadow maps
 //! (shadow_maps.rs) and the light loop in f32 over a structure of arrays.
 //!
-//! Per pixel, three passes over the lights:
-//! 1. gather (n·ω̂ and n·M of every cell in one vectorised pass, then a scalar pass
-//!    that keeps what is above the horizon): every cell wholly above the
-//!    shading horizon is a light at its mean direction with projected solid angle
-//!    n·M; a cell the horizon cuts is its 4 × 4 sub-cells above the horizon merged into
-//!    one light at their mean direction with Σ max(0, n·M_sub) (shade.rs's `Merge`);
-//!    each light keeps its cell's shadow map;
-//! 2. BRDF (f32, branch-free, so the compiler vectorises it): per light
+//! Per pixel:
+//! 0. clusters (light_grid.rs) wholly below the shading horizon are dropped; the rest
+//!    make runs of contiguous cells, each marked wholly above the horizon or not;
+//! 1. per run, branch-free passes the compiler vectorises (simd.rs): each cell's n·ω̂
+//!    and n·M, whether it is below the horizon, plain (wholly above, or cut with no
+//!    sub-cells: a light at its mean direction with projected solid angle max(0, n·M))
+//!    or special (cut with sub-cells, or with a fine shadow map), its dim-map texel and
+//!    receiver depth, and where its μ = n·ω̂ lies on the material's (A, B) row;
+//! 2. over the runs' cells, a scalar pass (texel loads, no branch): V of each plain
+//!    cell from its dim map's nearest texel; the lit plain cells with n·M > 0 are packed
+//!    into the light arrays with weight V·n·M, and the special cells are noted;
+//! 3. the special cells: a cut cell is its 4 × 4 sub-cells above the horizon merged
+//!    into one light at their mean direction with Σ max(0, n·M_sub) (shade.rs's
+//!    `Merge`); V from its dim map or its fine map (filtered; a fine map shared by
+//!    several bright cells is looked up once per pixel); appended to the packed lights;
+//! 4. (A, B) of each packed light's μ from the fine row (scalar loads), then the BRDF
+//!    (f32, branch-free, vectorised) and the sum
 //!
 //!    ```text
-//!    c_l = L_l · f(ω_l, ω_o) · (n·M)_l
+//!    L_o = Σ_l L_l · f(ω_l, ω_o) · V_l (n·M)_l
 //!    ```
 //!
-//!    with the material's formula (pixel_brdf.rs), (A, B) read from a fine row;
-//! 3. visibility (scalar: texel loads): `L_o = Σ_l V_l c_l`, V_l from the light's map.
+//!    with the material's formula (pixel_brdf.rs).
+//!
+//! The whole pixel runs inside one AVX2 + FMA function where the CPU has them (simd.rs).
+//! Cells below the horizon in a run cost the vectorised passes and one step of pass 2,
+//! and cells of clusters wholly below it nothing.
 //!
 //! The differences from Reference are the coarser grid and merged horizon cells (as
-//! before), f32 (about 1e-6 relative) and V from a map instead of a ray (a ramp about
-//! one texel wide at shadow edges, and a bias; shadow_maps.rs).
+//! before), f32 (about 1e-6 relative; FMA or not by CPU, simd.rs) and V from a map
+//! instead of a ray (a ramp about one texel wide at shadow edges, and a bias;
+//! shadow_maps.rs).
 
 use super::light_grid::{LightGrid, SPLIT};
 use super::options::{PointBrdf, Surface};
 use super::pixel_brdf::{FineRow, MaterialF32, PixelBrdf, RowCache, FINE_NODES};
-use super::shadow_maps::{DimScratch, ShadowMaps};
-use crate::geometry::vec3::dot;
+use super::shadow_maps::ShadowMaps;
+use super::simd::{self, Arith};
+use crate::geometry::vec3::{dot, normalized};
 use crate::geometry::{Bvh, Hit};
 
 const SUBS: usize = SPLIT * SPLIT;
@@ -34,74 +48,96 @@ const MU_FLOOR: f32 = 1e-6;
 /// A cell whose mean flux exceeds this many times a base cell's average gets a fine
 /// shadow map (shadow_maps.rs): the sun's texels, not the sky.
 const BRIGHT_FLUX_RATIO: f64 = 2.0;
+/// Bright cells this close (rad) to a group's first share its fine shadow map: a sun
+/// of 1° radius refined to a 512-row probe's 0.7° texels is a few maps, not dozens (a
+/// map costs 512² texels to draw and a filtered lookup per pixel).
+const FINE_MAP_SHARE_RAD: f64 = 0.7 * std::f64::consts::PI / 180.0;
 
-/// The grid's cells in f32, one array per quantity (the per-pixel pass over them is
-/// vectorised).
+/// The grid's cells in f32, one array per quantity (the per-pixel passes over them
+/// are vectorised).
 #[derive(Default)]
 struct CellsF32 {
     dir: [Vec<f32>; 3],
     dir_integral: [Vec<f32>; 3],
     radiance: [Vec<f32>; 3],
     horizon_sin: Vec<f32>,
+    /// 1 where the cell has a fine shadow map (shadow_maps.rs), else 0.
+    bright: Vec<i32>,
+}
+
+/// A cluster's cells and the cone that holds them (light_grid.rs's `LightCluster`).
+struct Cone {
+    start: usize,
+    end: usize,
+    axis: [f64; 3],
+    cos_radius: f64,
+    sin_radius: f64,
 }
 
 pub(crate) struct PreviewShader<'a> {
     pub bvh: &'a Bvh,
     surface: Surface<'a>,
     cells: CellsF32,
+    clusters: Vec<Cone>,
     /// Per cell, the sub-cells' ∫ω dω by axis (x, y, z rows); empty without children.
     children: Vec<[[f32; SUBS]; 3]>,
     maps: ShadowMaps,
+    fine_maps: usize,
+}
+
+/// Cells `start..end`, contiguous, of clusters not wholly below the horizon; `above`:
+/// every one of them wholly above it.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    start: usize,
+    end: usize,
+    above: bool,
 }
 
 /// A worker's per-pixel arrays (no allocation per pixel).
 #[derive(Default)]
 pub(crate) struct PreviewScratch {
     fine: FineRow,
+    runs: Vec<Run>,
     lights: Lights,
-    dim: DimScratch,
-    visibility: Vec<f32>,
-    /// Per cell: n·ω̂ and n·M.
-    cos: Vec<f32>,
-    projected: Vec<f32>,
+    /// The pixel's special cells: (cell, slot).
+    specials: Vec<[u32; 2]>,
+    /// V of each fine map at this pixel, NaN until needed.
+    fine_v: Vec<f32>,
 }
 
-/// The lights of one pixel, as a structure of arrays indexed by cell (a cell below
-/// the horizon has `projected_sr` 0; a cut cell the merged direction).
+/// The lights of one pixel by slot, as a structure of arrays: the runs' cells one after
+/// another, then the special cells' lights. Long contiguous arrays, so that the
+/// vectorised passes have few remainders.
 #[derive(Default)]
 struct Lights {
     dir: [Vec<f32>; 3],
-    projected_sr: Vec<f32>,
     radiance: [Vec<f32>; 3],
-    /// c_l of the module doc, per channel.
+    /// max(0, n·M) of a plain cell, else 0; 1 where special, else 0 (module doc).
+    plain_sr: Vec<f32>,
+    special: Vec<i32>,
+    /// The dim map's texel and receiver depth (shadow_maps.rs).
+    texel: Vec<i32>,
+    receiver_m: Vec<f32>,
+    /// V (n·M): visibility times projected solid angle; 0 = no light.
+    weight: Vec<f32>,
+    /// The position of μ on the (A, B) row, then A; and B.
+    parts: [Vec<f32>; 2],
+    /// L f V (n·M) per channel (the material's pass 4).
     out: [Vec<f32>; 3],
-    /// The cell count.
-    len: usize,
 }
 
 impl Lights {
-    /// One light per cell of `cells`, every one dark (`projected_sr` 0), at the
-    /// cell's direction with its radiance.
-    fn reset(&mut self, cells: &CellsF32) {
-        let count = cells.horizon_sin.len();
-        for k in 0..3 {
-            self.dir[k].clear();
-            self.dir[k].extend_from_slice(&cells.dir[k]);
-            self.radiance[k].clear();
-            self.radiance[k].extend_from_slice(&cells.radiance[k]);
-            self.out[k].resize(count, 0.0);
+    /// Room for `slots` lights.
+    fn reserve(&mut self, slots: usize) {
+        for v in self.dir.iter_mut().chain(&mut self.radiance).chain(&mut self.parts).chain(&mut self.out) {
+            v.resize(slots, 0.0);
         }
-        self.projected_sr.clear();
-        self.projected_sr.resize(count, 0.0);
-        self.len = count;
-    }
-
-    #[inline]
-    fn set(&mut self, i: usize, dir: [f32; 3], projected_sr: f32) {
-        for (axis, d) in self.dir.iter_mut().zip(dir) {
-            axis[i] = d;
+        for v in [&mut self.plain_sr, &mut self.receiver_m, &mut self.weight] {
+            v.resize(slots, 0.0);
         }
-        self.projected_sr[i] = projected_sr;
+        self.special.resize(slots, 0);
+        self.texel.resize(slots, 0);
     }
 }
 
@@ -112,6 +148,13 @@ fn dot32(a: [f32; 3], b: [f32; 3]) -> f32 {
 
 fn to_f32(v: [f64; 3]) -> [f32; 3] {
     v.map(|x| x as f32)
+}
+
+/// The BRDF of one pixel in the form the passes take.
+enum Brdf<'r> {
+    /// ρ/π.
+    Lambertian([f32; 3]),
+    Material(MaterialF32, &'r [[f32; 2]; FINE_NODES]),
 }
 
 impl<'a> PreviewShader<'a> {
@@ -126,6 +169,11 @@ impl<'a> PreviewShader<'a> {
             }
             cells.horizon_sin.push(c.horizon_sin as f32);
         }
+        let clusters = grid
+            .clusters
+            .iter()
+            .map(|c| Cone { start: c.start, end: c.end.min(grid.cells.len()), axis: c.axis, cos_radius: c.cos_radius, sin_radius: c.sin_radius })
+            .collect();
         let children = if grid.children.len() == grid.cells.len() * SUBS {
             (0..grid.cells.len())
                 .map(|i| {
@@ -141,8 +189,10 @@ impl<'a> PreviewShader<'a> {
         let mean_flux = grid.cells.iter().map(flux).sum::<f64>() / (2 * grid.rows * grid.rows).max(1) as f64;
         let bright: Vec<bool> = grid.cells.iter().map(|c| flux(c) > BRIGHT_FLUX_RATIO * mean_flux).collect();
         let dirs: Vec<[f64; 3]> = grid.cells.iter().map(|c| c.dir).collect();
-        let maps = ShadowMaps::build(bvh.mesh(), &dirs, &bright, threads);
-        PreviewShader { bvh, surface, cells, children, maps }
+        let (fine_dirs, fine_of_cell) = fine_map_groups(grid, &bright);
+        let maps = ShadowMaps::build(bvh.mesh(), &dirs, &fine_dirs, &fine_of_cell, threads);
+        cells.bright = (0..grid.cells.len()).map(|i| i32::from(maps.bright_map(i).is_some())).collect();
+        PreviewShader { bvh, surface, cells, clusters, children, maps, fine_maps: fine_dirs.len() }
     }
 
     /// L_o toward `wo` (unit, from the surface to the eye). Zero for a back face.
@@ -156,144 +206,420 @@ impl<'a> PreviewShader<'a> {
             // The material reflects nothing toward a direction below its shading horizon.
             return [0.0; 3];
         }
-        let PreviewScratch { fine, lights, dim, visibility, cos, projected } = scratch;
-        self.gather(n, lights, cos, projected);
-        match PixelBrdf::new(&point, n, wo, rows) {
-            PixelBrdf::Lambertian(k) => lambertian(to_f32(k), lights),
-            PixelBrdf::Material(m) => {
-                let (params, row) = m.to_f32(fine);
-                material(&params, row, lights);
-            }
-        }
         let origin = self.bvh.shadow_origin(hit);
         let c = self.maps.centre_m();
         let q = [0, 1, 2].map(|k| (origin[k] - c[k]) as f32);
         let ng = to_f32(hit.geometric_normal);
-        self.maps.cell_visibility(q, ng, &lights.projected_sr, visibility, dim);
-        let len = lights.len;
-        let [r, g, b] = &lights.out;
-        let (r, g, b, v) = (&r[..len], &g[..len], &b[..len], &visibility[..len]);
-        // Lane-wise partial sums, so that the sum vectorises.
-        const LANES: usize = 8;
-        let mut acc = [[0.0f32; LANES]; 3];
-        let whole = len - len % LANES;
-        for base in (0..whole).step_by(LANES) {
-            let [ar, ag, ab] = &mut acc;
-            for (l, ((sr, sg), sb)) in ar.iter_mut().zip(ag.iter_mut()).zip(ab.iter_mut()).enumerate() {
-                let i = base + l;
-                *sr += v[i] * r[i];
-                *sg += v[i] * g[i];
-                *sb += v[i] * b[i];
-            }
-        }
-        let mut total = acc.map(|a| a.iter().sum::<f32>());
-        for i in whole..len {
-            total[0] += v[i] * r[i];
-            total[1] += v[i] * g[i];
-            total[2] += v[i] * b[i];
-        }
-        total.map(f64::from)
+        shade_pixel(self, &point, n, wo, q, ng, rows, scratch)
     }
 
-    /// Pass 1 of the module doc.
-    fn gather(&self, n64: [f64; 3], lights: &mut Lights, cos: &mut Vec<f32>, projected: &mut Vec<f32>) {
-        let n = to_f32(n64);
-        let cells = &self.cells;
-        let count = cells.horizon_sin.len();
-        lights.reset(cells);
-        let [dx, dy, dz] = &cells.dir;
-        let [mx, my, mz] = &cells.dir_integral;
-        // n·ω̂ and n·M of every cell in one branch-free pass (the compiler vectorises it).
-        cos.clear();
-        cos.extend(dx.iter().zip(dy).zip(dz).map(|((x, y), z)| n[0] * x + n[1] * y + n[2] * z));
-        projected.clear();
-        projected.extend(mx.iter().zip(my).zip(mz).map(|((x, y), z)| n[0] * x + n[1] * y + n[2] * z));
-        let (cos, projected, hs) = (&cos[..count], &projected[..count], &cells.horizon_sin[..count]);
-        for i in 0..count {
-            let (cd, p) = (cos[i], projected[i]);
-            if cd <= -hs[i] {
+    /// Pass 0: the runs of cells in clusters not wholly below the horizon of `n`
+    /// (neighbouring clusters of the same kind joined).
+    fn runs(&self, n: [f64; 3], runs: &mut Vec<Run>) {
+        runs.clear();
+        for cl in &self.clusters {
+            let c = dot(n, cl.axis);
+            let (above, below) = if cl.cos_radius >= 0.0 { (c > cl.sin_radius, c < -cl.sin_radius) } else { (false, false) };
+            if below || cl.start >= cl.end {
                 continue;
             }
-            let subs = if cd >= hs[i] { None } else { self.children.get(i) };
-            let Some(subs) = subs else {
-                // Wholly above the horizon (or cut, with no sub-cells): n·M is exact
-                // (or its clamp is the best there is).
-                lights.projected_sr[i] = p.max(0.0);
-                continue;
-            };
-            // Lane-wise partial sums (independent lanes vectorise; a float reduction
-            // in one accumulator would not).
-            let (mut proj, mut m) = ([0.0f32; SUBS], [[0.0f32; SUBS]; 3]);
-            for s in 0..SUBS {
-                let p = n[0] * subs[0][s] + n[1] * subs[1][s] + n[2] * subs[2][s];
-                let on = if p > 0.0 { 1.0 } else { 0.0 };
-                proj[s] = p * on;
-                for k in 0..3 {
-                    m[k][s] = subs[k][s] * on;
+            match runs.last_mut() {
+                Some(last) if last.end == cl.start && last.above == above => last.end = cl.end,
+                _ => runs.push(Run { start: cl.start, end: cl.end, above }),
+            }
+        }
+    }
+}
+
+simd::variants! {
+    /// The passes of the module doc for one pixel (the body of [`PreviewShader::radiance`]).
+    #[allow(clippy::too_many_arguments)]
+    fn shade_pixel(
+        shader: &PreviewShader<'_>,
+        point: &PointBrdf,
+        n: [f64; 3],
+        wo: [f64; 3],
+        q: [f32; 3],
+        ng: [f32; 3],
+        rows: &mut RowCache,
+        scratch: &mut PreviewScratch,
+    ) -> [f64; 3] = shade_pixel_body;
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_pixel_body<A: Arith>(
+    shader: &PreviewShader<'_>,
+    point: &PointBrdf,
+    n: [f64; 3],
+    wo: [f64; 3],
+    q: [f32; 3],
+    ng: [f32; 3],
+    rows: &mut RowCache,
+    scratch: &mut PreviewScratch,
+) -> [f64; 3] {
+    let PreviewScratch { fine, runs, lights, specials, fine_v } = scratch;
+    let brdf = match PixelBrdf::new(point, n, wo, rows) {
+        PixelBrdf::Lambertian(k) => Brdf::Lambertian(to_f32(k)),
+        PixelBrdf::Material(m) => {
+            let (params, row) = m.to_f32(fine);
+            Brdf::Material(params, row)
+        }
+    };
+    shader.runs(n, runs);
+    let n = to_f32(n);
+    let cells = &shader.cells;
+    let count = cells.horizon_sin.len();
+    // The runs hold each cell at most once, and the special lights are as many as
+    // the special cells at most.
+    lights.reserve(2 * count);
+    // One slot more than there are cells: the branch-free note below always writes.
+    specials.resize(count + 1, [0; 2]);
+    let Lights { dir, radiance, plain_sr, special, texel, receiver_m, weight, parts, out } = lights;
+    // Pass 1.
+    let mut len = 0;
+    for run in runs.iter() {
+        let (r, s) = (run.start..run.end, len..len + (run.end - run.start));
+        let input = Classify {
+            n,
+            dir: [0, 1, 2].map(|k| &cells.dir[k][r.clone()]),
+            m: [0, 1, 2].map(|k| &cells.dir_integral[k][r.clone()]),
+            horizon_sin: &cells.horizon_sin[r.clone()],
+            bright: &cells.bright[r.clone()],
+            above: run.above,
+            has_children: !shader.children.is_empty(),
+        };
+        classify(&input, &mut plain_sr[s.clone()], &mut special[s.clone()], &mut parts[0][s.clone()]);
+        shader.maps.dim_texels(q, ng, r, &mut texel[s.clone()], &mut receiver_m[s.clone()]);
+        len = s.end;
+    }
+    // Pass 2: a texel load each, and no branch (lit and shadowed mix
+    // unpredictably): every cell is written at `len` and kept (`len` advanced) if
+    // lit with n·M > 0; the special cells are noted, also without a branch. The
+    // packed position never passes the slot, so the slot arrays pack in place.
+    let (hs, [dx, dy, dz], [mx, my, mz], [lr, lg, lb]) = (&cells.horizon_sin, &cells.dir, &cells.dir_integral, &cells.radiance);
+    let [pa, pb] = parts;
+    let mut n_special = 0;
+    let (mut slot, slots) = (0, len);
+    len = 0;
+    for run in runs.iter() {
+        for i in run.start..run.end.min(count) {
+            if slot >= slots {
+                break;
+            }
+            let lit = shader.maps.dim_lit(texel[slot], receiver_m[slot]);
+            let w = if lit { plain_sr[slot] } else { 0.0 };
+            (dir[0][len], dir[1][len], dir[2][len]) = (dx[i], dy[i], dz[i]);
+            (radiance[0][len], radiance[1][len], radiance[2][len]) = (lr[i], lg[i], lb[i]);
+            (weight[len], pa[len]) = (w, pa[slot]);
+            len += usize::from(w > 0.0);
+            specials[n_special] = [i as u32, slot as u32];
+            n_special = (n_special + special[slot] as usize).min(count);
+            slot += 1;
+        }
+    }
+    // Pass 3.
+    let plain_end = len;
+    fine_v.clear();
+    fine_v.resize(shader.fine_maps, f32::NAN);
+    for &[i, slot] in &specials[..n_special] {
+        let (i, slot) = (i as usize, slot as usize);
+        let mut d = [dx[i], dy[i], dz[i]];
+        let cd = dot32(n, d);
+        let mut projected_sr = dot32(n, [mx[i], my[i], mz[i]]).max(0.0);
+        if cd <= -hs[i] {
+            continue;
+        }
+        if cd < hs[i] {
+            if let Some(subs) = shader.children.get(i) {
+                // Cut by the horizon: the sub-cells above it, merged.
+                let (sum, m) = merge_sub_cells(n, subs);
+                let m_len = dot32(m, m).sqrt();
+                if !(sum > 0.0 && m_len > 0.0) {
+                    continue;
                 }
-            }
-            let projected_sr: f32 = proj.iter().sum();
-            let m = m.map(|row| row.iter().sum::<f32>());
-            let len = dot32(m, m).sqrt();
-            if projected_sr > 0.0 && len > 0.0 {
-                lights.set(i, m.map(|x| x / len), projected_sr);
+                (d, projected_sr) = (m.map(|x| x / m_len), sum);
             }
         }
+        let v = match shader.maps.bright_map(i) {
+            Some(map) => match fine_v.get_mut(map) {
+                // A fine map's V is the same for every cell that shares it.
+                Some(v) if v.is_nan() => {
+                    *v = shader.maps.fine_visibility(map, q, ng);
+                    *v
+                }
+                Some(v) => *v,
+                None => shader.maps.fine_visibility(map, q, ng),
+            },
+            None => f32::from(u8::from(shader.maps.dim_lit(texel[slot], receiver_m[slot]))),
+        };
+        let w = v * projected_sr;
+        if !(w > 0.0) || len >= weight.len() {
+            continue;
+        }
+        for k in 0..3 {
+            dir[k][len] = d[k];
+        }
+        for (k, l) in [lr[i], lg[i], lb[i]].into_iter().enumerate() {
+            radiance[k][len] = l;
+        }
+        weight[len] = w;
+        len += 1;
+    }
+    // Pass 4.
+    if let Brdf::Material(_, row) = &brdf {
+        let tail = plain_end..len;
+        row_positions([0, 1, 2].map(|k| &dir[k][tail.clone()]), n, &mut pa[tail]);
+        parts_from_row(row, &mut pa[..len], &mut pb[..len]);
+    }
+    let all = LightSlices {
+        dir: [0, 1, 2].map(|k| &dir[k][..len]),
+        radiance: [0, 1, 2].map(|k| &radiance[k][..len]),
+        weight: &weight[..len],
+        parts: [&pa[..len], &pb[..len]],
+    };
+    brdf_sum(&brdf, &all, out).map(f64::from)
+}
+
+/// Σ max(0, n·M_sub) over a cut cell's sub-cells, and Σ M_sub over those with
+/// n·M_sub > 0. Lane-wise, then summed as a tree (independent lanes vectorise, and a tree is
+/// four additions deep where a float reduction in one accumulator is sixteen).
+#[inline]
+fn merge_sub_cells(n: [f32; 3], subs: &[[f32; SUBS]; 3]) -> (f32, [f32; 3]) {
+    let (mut proj, mut m) = ([0.0f32; SUBS], [[0.0f32; SUBS]; 3]);
+    for s in 0..SUBS {
+        let p = n[0] * subs[0][s] + n[1] * subs[1][s] + n[2] * subs[2][s];
+        let on = if p > 0.0 { 1.0 } else { 0.0 };
+        proj[s] = p * on;
+        for k in 0..3 {
+            m[k][s] = subs[k][s] * on;
+        }
+    }
+    (tree_sum(proj), m.map(tree_sum))
+}
+
+#[inline]
+fn tree_sum(a: [f32; SUBS]) -> f32 {
+    let b: [f32; 8] = std::array::from_fn(|i| a[i] + a[i + 8]);
+    let c: [f32; 4] = std::array::from_fn(|i| b[i] + b[i + 4]);
+    (c[0] + c[2]) + (c[1] + c[3])
+}
+
+/// The bright cells in groups whose directions lie within `FINE_MAP_SHARE_RAD` of the
+/// group's first (greedy, in cell order): one fine shadow map per group, at the group's
+/// flux-weighted mean direction. Returns the groups' directions and each cell's group.
+fn fine_map_groups(grid: &LightGrid, bright: &[bool]) -> (Vec<[f64; 3]>, Vec<Option<usize>>) {
+    let cos_share = FINE_MAP_SHARE_RAD.cos();
+    let mut firsts: Vec<[f64; 3]> = Vec::new();
+    let mut sums: Vec<[f64; 3]> = Vec::new();
+    let mut of_cell = vec![None; grid.cells.len()];
+    for (j, c) in grid.cells.iter().enumerate() {
+        if !bright.get(j).copied().unwrap_or(false) {
+            continue;
+        }
+        let g = match firsts.iter().position(|&f| dot(f, c.dir) >= cos_share) {
+            Some(g) => g,
+            None => {
+                firsts.push(c.dir);
+                sums.push([0.0; 3]);
+                firsts.len() - 1
+            }
+        };
+        let w = (c.radiance[0] + c.radiance[1] + c.radiance[2]) * c.solid_angle_sr;
+        for (s, d) in sums[g].iter_mut().zip(c.dir) {
+            *s += w * d;
+        }
+        of_cell[j] = Some(g);
+    }
+    let dirs = sums.iter().zip(&firsts).map(|(&s, &f)| normalized(s).unwrap_or(f)).collect();
+    (dirs, of_cell)
+}
+
+/// The inputs of [`classify`]: a run of cells (sliced alike).
+struct Classify<'a> {
+    n: [f32; 3],
+    dir: [&'a [f32]; 3],
+    m: [&'a [f32]; 3],
+    horizon_sin: &'a [f32],
+    bright: &'a [i32],
+    /// The run is wholly above the horizon.
+    above: bool,
+    has_children: bool,
+}
+
+simd::variants! {
+    /// Pass 1 but the texels: each cell of a run as plain (`plain_sr` = max(0, n·M)),
+    /// special (`special` = 1) or below the horizon (both 0), the horizon test of
+    /// shade.rs made branch-free; and the row position of its μ (`row_x`).
+    fn classify(input: &Classify<'_>, plain_sr: &mut [f32], special: &mut [i32], row_x: &mut [f32]) = classify_body;
+}
+
+#[inline(always)]
+fn classify_body<A: Arith>(input: &Classify<'_>, plain_sr: &mut [f32], special: &mut [i32], row_x: &mut [f32]) {
+    let Classify { n, dir, m, horizon_sin, bright, above: run_above, has_children } = *input;
+    let len = plain_sr.len().min(special.len()).min(row_x.len()).min(horizon_sin.len()).min(bright.len()).min(dir[0].len()).min(m[0].len());
+    let (dx, dy, dz) = (&dir[0][..len], &dir[1][..len], &dir[2][..len]);
+    let (mx, my, mz) = (&m[0][..len], &m[1][..len], &m[2][..len]);
+    let (hs, bright) = (&horizon_sin[..len], &bright[..len]);
+    let (plain_sr, special, row_x) = (&mut plain_sr[..len], &mut special[..len], &mut row_x[..len]);
+    let last = (FINE_NODES - 1) as f32;
+    for i in 0..len {
+        let cd = A::mul_add(n[2], dz[i], A::mul_add(n[1], dy[i], n[0] * dx[i]));
+        let p = A::mul_add(n[2], mz[i], A::mul_add(n[1], my[i], n[0] * mx[i]));
+        let above = run_above || cd >= hs[i];
+        let below = !run_above && cd <= -hs[i];
+        let is_special = !below && (bright[i] != 0 || (!above && has_children));
+        plain_sr[i] = if below || is_special { 0.0 } else { p.max(0.0) };
+        special[i] = i32::from(is_special);
+        row_x[i] = cd.clamp(MU_FLOOR, 1.0).sqrt() * last;
     }
 }
 
-/// Pass 2 for f = ρ/π.
-fn lambertian(k: [f32; 3], lights: &mut Lights) {
-    let len = lights.len;
-    for ((out, radiance), k) in lights.out.iter_mut().zip(&lights.radiance).zip(k) {
-        for ((o, l), p) in out[..len].iter_mut().zip(&radiance[..len]).zip(&lights.projected_sr[..len]) {
-            *o = k * l * p;
-        }
+simd::variants! {
+    /// x = √μ (FINE_NODES − 1): where each light's μ = n·ω lies on the fine row.
+    fn row_positions(dir: [&[f32]; 3], n: [f32; 3], x: &mut [f32]) = row_positions_body;
+}
+
+#[inline(always)]
+fn row_positions_body<A: Arith>(dir: [&[f32]; 3], n: [f32; 3], x: &mut [f32]) {
+    let len = x.len().min(dir[0].len()).min(dir[1].len()).min(dir[2].len());
+    let (dx, dy, dz, x) = (&dir[0][..len], &dir[1][..len], &dir[2][..len], &mut x[..len]);
+    let last = (FINE_NODES - 1) as f32;
+    for i in 0..len {
+        let mu = A::mul_add(n[2], dz[i], A::mul_add(n[1], dy[i], n[0] * dx[i]));
+        x[i] = mu.clamp(MU_FLOOR, 1.0).sqrt() * last;
     }
 }
 
-/// Pass 2 for the project's material (pixel_brdf.rs's `MaterialAtPixel::eval`, in f32,
+/// (A, B) linear on the fine row at positions `a` (replaced by A; B into `b`). Scalar:
+/// the loads are a gather, and not every AVX2 CPU has a fast one.
+fn parts_from_row(row: &[[f32; 2]; FINE_NODES], a: &mut [f32], b: &mut [f32]) {
+    for (xa, xb) in a.iter_mut().zip(b.iter_mut()) {
+        let x = *xa;
+        let k = (x as usize).min(FINE_NODES - 2);
+        let t = x - k as f32;
+        let (n0, n1) = (row[k], row[k + 1]);
+        *xa = n0[0] + t * (n1[0] - n0[0]);
+        *xb = n0[1] + t * (n1[1] - n0[1]);
+    }
+}
+
+/// Lights as slices (sliced alike): a run's cells or the packed special lights.
+struct LightSlices<'a> {
+    dir: [&'a [f32]; 3],
+    radiance: [&'a [f32]; 3],
+    /// V (n·M); 0 = no light.
+    weight: &'a [f32],
+    /// The material's (A, B) of each light's μ (unused for ρ/π).
+    parts: [&'a [f32]; 2],
+}
+
+/// Pass 4: Σ_l L_l f(ω_l) w_l.
+fn brdf_sum(brdf: &Brdf<'_>, lights: &LightSlices<'_>, out: &mut [Vec<f32>; 3]) -> [f32; 3] {
+    match brdf {
+        Brdf::Lambertian(k) => {
+            let [r, g, b] = lambertian_sum(lights, out);
+            [k[0] * r, k[1] * g, k[2] * b]
+        }
+        Brdf::Material(p, _) => material_sum(p, lights, out),
+    }
+}
+
+simd::variants! {
+    /// Σ L_l w_l per channel (f = ρ/π is outside).
+    fn lambertian_sum(lights: &LightSlices<'_>, out: &mut [Vec<f32>; 3]) -> [f32; 3] = lambertian_body;
+}
+
+/// Lanes of the partial sums (independent lanes vectorise; a float reduction in one
+/// accumulator would not).
+const LANES: usize = 16;
+
+#[inline(always)]
+fn lambertian_body<A: Arith>(lights: &LightSlices<'_>, out: &mut [Vec<f32>; 3]) -> [f32; 3] {
+    let LightSlices { radiance, weight, .. } = lights;
+    let mut total = [0.0; 3];
+    for ((t, l), o) in total.iter_mut().zip(radiance).zip(out.iter_mut()) {
+        let len = weight.len().min(l.len()).min(o.len());
+        let o = &mut o[..len];
+        for ((o, l), w) in o.iter_mut().zip(&l[..len]).zip(&weight[..len]) {
+            *o = l * w;
+        }
+        *t = lane_sum::<A>(o);
+    }
+    total
+}
+
+simd::variants! {
+    /// Σ L_l f(ω_l, ω_o) w_l per channel for the project's material.
+    fn material_sum(p: &MaterialF32, lights: &LightSlices<'_>, out: &mut [Vec<f32>; 3]) -> [f32; 3] = material_body;
+}
+
+/// Pass 4 for the project's material (pixel_brdf.rs's `MaterialAtPixel::eval`, in f32,
 /// with c_i = c_o = √((1 + ω_i·ω_o)/2) for the half vector's cosines):
 ///
 /// ```text
 /// f_c = k_c (1 − clamp(F0_c A + B, 0, 1)) + (F0_c + (1 − F0_c)(1 − c)⁵) · D(n·h) G2 / (4 μi μo)
 /// ```
-fn material(p: &MaterialF32, row: &[[f32; 2]; FINE_NODES], lights: &mut Lights) {
-    let len = lights.len;
-    let [dx, dy, dz] = &lights.dir;
-    let (dx, dy, dz) = (&dx[..len], &dy[..len], &dz[..len]);
-    let [lr, lg, lb] = &lights.radiance;
-    let (lr, lg, lb) = (&lr[..len], &lg[..len], &lb[..len]);
-    let w = &lights.projected_sr[..len];
-    let [or, og, ob] = &mut lights.out;
+#[inline(always)]
+fn material_body<A: Arith>(p: &MaterialF32, lights: &LightSlices<'_>, out: &mut [Vec<f32>; 3]) -> [f32; 3] {
+    let LightSlices { dir, radiance, weight, parts } = lights;
+    let len = weight.len().min(dir[0].len()).min(dir[1].len()).min(dir[2].len());
+    let len = len.min(radiance[0].len()).min(radiance[1].len()).min(radiance[2].len()).min(parts[0].len()).min(parts[1].len());
+    let len = len.min(out[0].len()).min(out[1].len()).min(out[2].len());
+    let (dx, dy, dz) = (&dir[0][..len], &dir[1][..len], &dir[2][..len]);
+    let (lr, lg, lb) = (&radiance[0][..len], &radiance[1][..len], &radiance[2][..len]);
+    let (w, pa, pb) = (&weight[..len], &parts[0][..len], &parts[1][..len]);
+    let [or, og, ob] = out;
     let (or, og, ob) = (&mut or[..len], &mut og[..len], &mut ob[..len]);
-    let last = (FINE_NODES - 1) as f32;
-    let a2 = p.alpha2;
-    let inv_pi = std::f32::consts::FRAC_1_PI;
+    // Per light into arrays (the loop vectoriser takes this form), then summed.
     for i in 0..len {
-        let d = [dx[i], dy[i], dz[i]];
-        let mu = dot32(p.n, d).max(MU_FLOOR);
-        let dwo = dot32(p.wo, d);
-        // (A, B) at s = √μ, linear on the fine row.
-        let x = mu.min(1.0).sqrt() * last;
-        let k = (x as usize).min(FINE_NODES - 2);
-        let t = x - k as f32;
-        let (n0, n1) = (row[k], row[k + 1]);
-        let a = n0[0] + t * (n1[0] - n0[0]);
-        let b = n0[1] + t * (n1[1] - n0[1]);
-        let h2 = (2.0 + 2.0 * dwo).max(1e-12);
-        let inv_h = 1.0 / h2.sqrt();
-        let nh = (mu + p.mu_o) * inv_h;
-        let c = (1.0 + dwo) * inv_h;
-        let lambda_i = 0.5 * ((1.0 + a2 * (1.0 - mu * mu) / (mu * mu)).sqrt() - 1.0);
-        let g2 = 1.0 / (1.0 + lambda_i + p.lambda_o);
-        let tt = nh * nh * (a2 - 1.0) + 1.0;
-        let common = a2 * inv_pi / (tt * tt) * g2 / (4.0 * mu * p.mu_o);
-        let m = (1.0 - c).clamp(0.0, 1.0);
-        let m5 = m * m * m * m * m;
-        let f = |ch: usize| p.k_diffuse[ch] * (1.0 - (p.f0[ch] * a + b).clamp(0.0, 1.0)) + (p.f0[ch] + (1.0 - p.f0[ch]) * m5) * common;
-        or[i] = f(0) * w[i] * lr[i];
-        og[i] = f(1) * w[i] * lg[i];
-        ob[i] = f(2) * w[i] * lb[i];
+        let t = material_term::<A>(p, [dx[i], dy[i], dz[i]], [lr[i], lg[i], lb[i]], w[i], pa[i], pb[i]);
+        (or[i], og[i], ob[i]) = (t[0], t[1], t[2]);
     }
+    [or, og, ob].map(|x| lane_sum::<A>(x))
+}
+
+/// Σ x by lane-wise partial sums (independent lanes vectorise; a float reduction in
+/// one accumulator would not).
+#[inline(always)]
+fn lane_sum<A: Arith>(x: &[f32]) -> f32 {
+    let mut acc = [0.0f32; LANES];
+    let whole = x.len() - x.len() % LANES;
+    for chunk in x[..whole].chunks_exact(LANES) {
+        for (a, v) in acc.iter_mut().zip(chunk) {
+            *a += v;
+        }
+    }
+    acc.iter().sum::<f32>() + x[whole..].iter().sum::<f32>()
+}
+
+/// One light's L f w (the formula of [`material_body`]).
+#[inline(always)]
+fn material_term<A: Arith>(p: &MaterialF32, d: [f32; 3], l: [f32; 3], w: f32, a: f32, b: f32) -> [f32; 3] {
+    let a2 = p.alpha2;
+    let mu = dot3::<A>(p.n, d).max(MU_FLOOR);
+    let dwo = dot3::<A>(p.wo, d);
+    let h2 = A::mul_add(2.0, dwo, 2.0).max(1e-12);
+    let inv_h = 1.0 / h2.sqrt();
+    let nh = (mu + p.mu_o) * inv_h;
+    let c = (1.0 + dwo) * inv_h;
+    let lambda_i = 0.5 * ((1.0 + a2 * (1.0 - mu * mu) / (mu * mu)).sqrt() - 1.0);
+    let g2 = 1.0 / (1.0 + lambda_i + p.lambda_o);
+    let tt = A::mul_add(nh * nh, a2 - 1.0, 1.0);
+    let common = a2 * std::f32::consts::FRAC_1_PI / (tt * tt) * g2 / (4.0 * mu * p.mu_o);
+    let m = (1.0 - c).clamp(0.0, 1.0);
+    let m5 = m * m * m * m * m;
+    let mut out = [0.0; 3];
+    for ch in 0..3 {
+        let diffuse = p.k_diffuse[ch] * (1.0 - A::mul_add(p.f0[ch], a, b).clamp(0.0, 1.0));
+        let f = A::mul_add(A::mul_add(1.0 - p.f0[ch], m5, p.f0[ch]), common, diffuse);
+        out[ch] = f * w * l[ch];
+    }
+    out
+}
+
+/// a·b in the instruction set's arithmetic.
+#[inline(always)]
+fn dot3<A: Arith>(a: [f32; 3], b: [f32; 3]) -> f32 {
+    A::mul_add(a[2], b[2], A::mul_add(a[1], b[1], a[0] * b[0]))
 }

@@ -27,7 +27,8 @@
 //! map's half-texel quantisation of a shadow edge into a ramp one texel wide.
 //!
 //! Bright cells (the sun's texels) get finer maps than the sky's: a sun shadow edge is
-//! sharp and carries half the light, a sky cell's edge is one of hundreds.
+//! sharp and carries half the light, a sky cell's edge is one of hundreds. Bright cells
+//! closer together than a fraction of a degree may share one fine map (preview.rs).
 //!
 //! Texels are stored in 4 × 4 tiles of one cache line each, so that the 2 × 2 lookups
 //! of neighbouring pixels (which move across a map in any direction) share lines. For a
@@ -35,11 +36,13 @@
 //! line from the light first meets the solid it enters it, through a face that faces
 //! the light, so the others can never be the largest depth.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use vilcap_scene::mesh::Mesh;
 
+use super::simd::{self, Arith};
 use crate::geometry::vec3::{cross, dot, normalized, sub};
 
 /// Texels per side of a bright cell's map (τ ≈ 0.17 mm for the 43 mm bench object).
@@ -95,7 +98,8 @@ struct DimFrames {
     w: [Vec<f32>; 3],
 }
 
-/// A pixel's per-cell lookup arrays for [`ShadowMaps::dim_visibility`].
+/// A pixel's per-cell lookup arrays for [`ShadowMaps::cell_visibility`].
+#[cfg(test)]
 #[derive(Default)]
 pub(crate) struct DimScratch {
     index: Vec<i32>,
@@ -107,10 +111,11 @@ pub(crate) struct DimScratch {
 /// The maps of one render (module doc).
 pub(crate) struct ShadowMaps {
     /// Map j = cell j at `DIM_MAP_TEXELS`, then one `BRIGHT_MAP_TEXELS` map per bright
-    /// cell (`bright[k]` = (cell, map)).
+    /// cell.
     frames: Vec<Frame>,
     dim: DimFrames,
-    bright: Vec<(usize, usize)>,
+    /// Per cell, its fine map (0 = the first after the dim maps) if bright.
+    bright_of: Vec<Option<usize>>,
     /// Every map's depths (metres, from the centre along its ω), tile by tile.
     tiles: Vec<Tile>,
     centre_m: [f64; 3],
@@ -119,18 +124,16 @@ pub(crate) struct ShadowMaps {
 
 impl ShadowMaps {
     /// A `DIM_MAP_TEXELS` map per direction in `dirs` (unit, board frame) and a
-    /// `BRIGHT_MAP_TEXELS` one more where `bright`, built on `threads` workers (the maps
-    /// do not depend on the count).
-    pub fn build(mesh: &Mesh, dirs: &[[f64; 3]], bright: &[bool], threads: usize) -> ShadowMaps {
+    /// `BRIGHT_MAP_TEXELS` one per direction in `fine_dirs`, cell j taking fine map
+    /// `fine_of_cell[j]` where given; built on `threads` workers (the maps do not depend
+    /// on the count).
+    pub fn build(mesh: &Mesh, dirs: &[[f64; 3]], fine_dirs: &[[f64; 3]], fine_of_cell: &[Option<usize>], threads: usize) -> ShadowMaps {
         let (centre_m, radius_m) = bounding_sphere(mesh);
         let cull_back_faces = mesh.signed_volume_m3() > 0.0 && mesh.is_closed_manifold();
         let mut frames = Vec::with_capacity(dirs.len());
         let mut total = 0usize;
         let mut dim = DimFrames::default();
-        let mut bright_maps = Vec::new();
-        let wanted = dirs.iter().map(|&w| (w, DIM_MAP_TEXELS)).chain(
-            dirs.iter().enumerate().filter(|(j, _)| bright.get(*j).copied().unwrap_or(false)).map(|(_, &w)| (w, BRIGHT_MAP_TEXELS)),
-        );
+        let wanted = dirs.iter().map(|&w| (w, DIM_MAP_TEXELS)).chain(fine_dirs.iter().map(|&w| (w, BRIGHT_MAP_TEXELS)));
         for (w, texels) in wanted {
             let size = if radius_m > 0.0 { texels } else { 0 };
             let (e1, e2) = basis(w);
@@ -142,8 +145,6 @@ impl ShadowMaps {
                     dim.e2[k].push(e2[k] as f32);
                     dim.w[k].push(w[k] as f32);
                 }
-            } else {
-                bright_maps.push(frames.len());
             }
             frames.push(Frame {
                 e1: f(e1),
@@ -158,8 +159,7 @@ impl ShadowMaps {
             });
             total += (size / TILE) * (size / TILE);
         }
-        let bright_cells = (0..dirs.len()).filter(|&j| bright.get(j).copied().unwrap_or(false));
-        let bright: Vec<(usize, usize)> = bright_cells.zip(bright_maps).collect();
+        let bright_of = (0..dirs.len()).map(|j| fine_of_cell.get(j).copied().flatten().filter(|&k| k < fine_dirs.len())).collect();
         let mut tiles = vec![Tile([f32::NEG_INFINITY; TILE * TILE]); total];
         let mut slots = Vec::with_capacity(frames.len());
         let mut rest = tiles.as_mut_slice();
@@ -178,14 +178,16 @@ impl ShadowMaps {
                         let j = next.fetch_add(1, Ordering::Relaxed);
                         let Some(slot) = slots.get(j) else { break };
                         // Each map is taken once; a poisoned lock leaves it empty (lit).
-                        let Some(map) = slot.lock().ok().and_then(|mut s| s.take()) else { continue };
+                        let Some(map) = slot.lock().ok().and_then(|mut s| s.take()) else {
+                            continue;
+                        };
                         rasterise(mesh, centre_m, &frames[j], cull_back_faces, map, &mut projected);
                     }
                 });
             }
         });
         drop(slots);
-        ShadowMaps { frames, dim, bright, tiles, centre_m, constant_bias_m: (CONSTANT_BIAS_REL * radius_m) as f32 }
+        ShadowMaps { frames, dim, bright_of, tiles, centre_m, constant_bias_m: (CONSTANT_BIAS_REL * radius_m) as f32 }
     }
 
     /// c of the module doc: lookups take points relative to it.
@@ -193,70 +195,92 @@ impl ShadowMaps {
         self.centre_m
     }
 
-    /// V_j ∈ {0, 1} from the dim map of every cell j (`out[j]`), by the nearest texel:
-    /// a sky cell's shadow edge is one of hundreds, so its half-texel quantisation
-    /// averages out. Then the bright cells' V from their fine maps, 2 × 2 filtered,
-    /// where `weight[j]` ≠ 0. Texel coordinates, receiver depths and texel indices are
-    /// computed in one branch-free pass (vectorised); only the texel loads are scalar.
-    pub fn cell_visibility(&self, q: [f32; 3], ng: [f32; 3], weight: &[f32], out: &mut Vec<f32>, scratch: &mut DimScratch) {
+    /// The fine (filtered) map of cell `cell`, if it has one (an index into the
+    /// `fine_dirs` of [`ShadowMaps::build`]).
+    #[inline]
+    pub fn bright_map(&self, cell: usize) -> Option<usize> {
+        self.bright_of.get(cell).copied().flatten()
+    }
+
+    /// V ∈ [0, 1] from fine map `fine` (2 × 2 filtered) of the point `q` (metres from
+    /// `centre_m`) with unit geometric normal `ng` (module doc).
+    #[inline]
+    pub fn fine_visibility(&self, fine: usize, q: [f32; 3], ng: [f32; 3]) -> f32 {
+        self.visibility(self.dim.w[0].len() + fine, q, ng)
+    }
+
+    /// For the cells `range` (a run of the dim maps): the texel index of cell
+    /// `range.start + j`'s nearest texel (`index[j]`) and the receiver depth there
+    /// (`receiver_m[j]`, +∞ off the map, so that [`ShadowMaps::dim_lit`] says lit), for
+    /// the point `q` (metres from `centre_m`) with unit geometric normal `ng`. One
+    /// branch-free pass (the compiler vectorises it; simd.rs picks the widest
+    /// instruction set).
+    pub fn dim_texels(&self, q: [f32; 3], ng: [f32; 3], range: Range<usize>, index: &mut [i32], receiver_m: &mut [f32]) {
         let count = self.dim.w[0].len();
-        out.clear();
-        out.resize(count, 1.0);
-        let Some(first) = self.frames.first() else { return };
+        let range = range.start.min(count)..range.end.min(count);
+        let len = range.len().min(index.len()).min(receiver_m.len());
+        let range = range.start..range.start + len;
+        let (index, receiver_m) = (&mut index[..len], &mut receiver_m[..len]);
+        let Some(first) = self.frames.first() else {
+            receiver_m.fill(f32::INFINITY);
+            index.fill(0);
+            return;
+        };
         if first.size == 0 {
+            receiver_m.fill(f32::INFINITY);
+            index.fill(0);
             return;
         }
-        let (inv, off, texel_m) = (first.inv_texel_per_m, first.centre_offset_texels, first.texel_m);
-        let n = DIM_MAP_TEXELS as f32;
+        let d = &self.dim;
+        let pass = DimPass {
+            q,
+            ng,
+            inv: first.inv_texel_per_m,
+            off: first.centre_offset_texels,
+            texel_m: first.texel_m,
+            constant_bias_m: self.constant_bias_m,
+            first: range.start as i32,
+            e1: [0, 1, 2].map(|k| &d.e1[k][range.clone()]),
+            e2: [0, 1, 2].map(|k| &d.e2[k][range.clone()]),
+            w: [0, 1, 2].map(|k| &d.w[k][range.clone()]),
+        };
+        dim_texels_pass(&pass, index, receiver_m);
+    }
+
+    /// Whether the dim-map texel `index` (from [`ShadowMaps::dim_texels`]) is not above
+    /// `receiver_m`: V ∈ {0, 1} by the nearest texel (a sky cell's shadow edge is one of
+    /// hundreds, so its half-texel quantisation averages out).
+    #[inline]
+    pub fn dim_lit(&self, index: i32, receiver_m: f32) -> bool {
+        let t = index as usize;
+        let depth = self.tiles.get(t / (TILE * TILE)).map_or(f32::NEG_INFINITY, |tile| tile.0[t % (TILE * TILE)]);
+        !(depth > receiver_m)
+    }
+
+    /// V_j of every cell j (`out[j]`): the dim map's nearest texel, or for a bright cell
+    /// with `weight[j]` ≠ 0 its fine map, 2 × 2 filtered (the per-pixel passes of
+    /// preview.rs use the pieces, [`ShadowMaps::dim_texels`] and the rest, directly).
+    #[cfg(test)]
+    pub fn cell_visibility(&self, q: [f32; 3], ng: [f32; 3], weight: &[f32], out: &mut Vec<f32>, scratch: &mut DimScratch) {
+        let count = self.dim.w[0].len();
         let DimScratch { index, receiver_m } = scratch;
         index.resize(count, 0);
         receiver_m.resize(count, 0.0);
-        let d = &self.dim;
-        let (e1x, e1y, e1z) = (&d.e1[0][..count], &d.e1[1][..count], &d.e1[2][..count]);
-        let (e2x, e2y, e2z) = (&d.e2[0][..count], &d.e2[1][..count], &d.e2[2][..count]);
-        let (wx, wy, wz) = (&d.w[0][..count], &d.w[1][..count], &d.w[2][..count]);
-        let (index, receiver_m) = (&mut index[..count], &mut receiver_m[..count]);
-        // i32 throughout: f32 → i32 has a vector instruction on every x86-64, → u32 not.
-        let tiles_per_row = (DIM_MAP_TEXELS / TILE) as i32;
-        let map_texels = (DIM_MAP_TEXELS * DIM_MAP_TEXELS) as i32;
-        let tile = TILE as i32;
-        for j in 0..count {
-            let u = (q[0] * e1x[j] + q[1] * e1y[j] + q[2] * e1z[j]) * inv + off;
-            let v = (q[0] * e2x[j] + q[1] * e2y[j] + q[2] * e2z[j]) * inv + off;
-            let z = q[0] * wx[j] + q[1] * wy[j] + q[2] * wz[j];
-            let inv_mu = 1.0 / (ng[0] * wx[j] + ng[1] * wy[j] + ng[2] * wz[j]).max(MU_MIN);
-            let gu = -(ng[0] * e1x[j] + ng[1] * e1y[j] + ng[2] * e1z[j]) * inv_mu * texel_m;
-            let gv = -(ng[0] * e2x[j] + ng[1] * e2y[j] + ng[2] * e2z[j]) * inv_mu * texel_m;
-            let bias = self.constant_bias_m + SLOPE_BIAS * texel_m * inv_mu;
-            // The nearest texel centre by truncation of u + 1/2 (no libm call), which
-            // is rounding wherever the texel is on the map.
-            let (su, sv) = (u + 0.5, v + 0.5);
-            let inside = su >= 0.0 && sv >= 0.0 && su < n && sv < n;
-            let (k, l) = (su.clamp(0.0, n - 1.0) as i32, sv.clamp(0.0, n - 1.0) as i32);
-            let receiver = z + gu * (k as f32 - u) + gv * (l as f32 - v) + bias;
-            receiver_m[j] = if inside { receiver } else { f32::INFINITY };
-            // Shifts and masks: TILE and the map size are powers of two.
-            index[j] = j as i32 * map_texels + (((l >> 2) * tiles_per_row + (k >> 2)) << 4) + ((l & (tile - 1)) << 2) + (k & (tile - 1));
-        }
-        // The dim maps are the first `count` maps, contiguous from tile 0.
-        let dim_tiles = &self.tiles[..(count * DIM_MAP_TEXELS * DIM_MAP_TEXELS / (TILE * TILE)).min(self.tiles.len())];
-        for j in 0..count {
-            let t = index[j] as usize;
-            let depth = dim_tiles.get(t / (TILE * TILE)).map_or(f32::NEG_INFINITY, |tile| tile.0[t % (TILE * TILE)]);
-            out[j] = if depth > receiver_m[j] { 0.0 } else { 1.0 };
-        }
-        for &(cell, map) in &self.bright {
-            if weight.get(cell).is_some_and(|&w| w != 0.0) {
-                out[cell] = self.visibility(map, q, ng);
-            }
-        }
+        self.dim_texels(q, ng, 0..count, index, receiver_m);
+        out.clear();
+        out.extend((0..count).map(|j| match self.bright_map(j) {
+            Some(map) if weight.get(j).is_some_and(|&w| w != 0.0) => self.fine_visibility(map, q, ng),
+            _ => f32::from(u8::from(self.dim_lit(index[j], receiver_m[j]))),
+        }));
     }
 
     /// V ∈ [0, 1] toward map `map`'s direction of the point `q` (metres from
     /// `centre_m`) with unit geometric normal `ng` (module doc).
     #[inline]
-    pub fn visibility(&self, map: usize, q: [f32; 3], ng: [f32; 3]) -> f32 {
-        let Some(f) = self.frames.get(map) else { return 1.0 };
+    fn visibility(&self, map: usize, q: [f32; 3], ng: [f32; 3]) -> f32 {
+        let Some(f) = self.frames.get(map) else {
+            return 1.0;
+        };
         if f.size == 0 {
             return 1.0;
         }
@@ -308,10 +332,73 @@ impl ShadowMaps {
     }
 }
 
+/// The inputs of [`dim_texels_pass`]: a run of dim maps' frames (sliced alike).
+struct DimPass<'a> {
+    q: [f32; 3],
+    ng: [f32; 3],
+    inv: f32,
+    off: f32,
+    texel_m: f32,
+    constant_bias_m: f32,
+    /// The run's first cell (map index).
+    first: i32,
+    e1: [&'a [f32]; 3],
+    e2: [&'a [f32]; 3],
+    w: [&'a [f32]; 3],
+}
+
+simd::variants! {
+    /// The body of [`ShadowMaps::dim_texels`], for the widest instruction set there is.
+    fn dim_texels_pass(p: &DimPass<'_>, index: &mut [i32], receiver_m: &mut [f32]) = dim_texels_body;
+}
+
+/// The module doc's receiver-plane test at the nearest texel, cell by cell.
+#[inline(always)]
+fn dim_texels_body<A: Arith>(p: &DimPass<'_>, index: &mut [i32], receiver_m: &mut [f32]) {
+    let len = index.len().min(receiver_m.len()).min(p.w[0].len());
+    let (index, receiver_m) = (&mut index[..len], &mut receiver_m[..len]);
+    let (e1x, e1y, e1z) = (&p.e1[0][..len], &p.e1[1][..len], &p.e1[2][..len]);
+    let (e2x, e2y, e2z) = (&p.e2[0][..len], &p.e2[1][..len], &p.e2[2][..len]);
+    let (wx, wy, wz) = (&p.w[0][..len], &p.w[1][..len], &p.w[2][..len]);
+    let (q, ng, inv, off, texel_m) = (p.q, p.ng, p.inv, p.off, p.texel_m);
+    let n = DIM_MAP_TEXELS as f32;
+    // i32 throughout: f32 → i32 has a vector instruction on every x86-64, → u32 not.
+    let tiles_per_row = (DIM_MAP_TEXELS / TILE) as i32;
+    let map_texels = (DIM_MAP_TEXELS * DIM_MAP_TEXELS) as i32;
+    let tile = TILE as i32;
+    for j in 0..len {
+        let u = A::mul_add(dot3::<A>(q, [e1x[j], e1y[j], e1z[j]]), inv, off);
+        let v = A::mul_add(dot3::<A>(q, [e2x[j], e2y[j], e2z[j]]), inv, off);
+        let z = dot3::<A>(q, [wx[j], wy[j], wz[j]]);
+        let inv_mu = 1.0 / dot3::<A>(ng, [wx[j], wy[j], wz[j]]).max(MU_MIN);
+        let gu = -dot3::<A>(ng, [e1x[j], e1y[j], e1z[j]]) * inv_mu * texel_m;
+        let gv = -dot3::<A>(ng, [e2x[j], e2y[j], e2z[j]]) * inv_mu * texel_m;
+        let bias = A::mul_add(SLOPE_BIAS * texel_m, inv_mu, p.constant_bias_m);
+        // The nearest texel centre by truncation of u + 1/2 (no libm call), which
+        // is rounding wherever the texel is on the map.
+        let (su, sv) = (u + 0.5, v + 0.5);
+        let inside = su >= 0.0 && sv >= 0.0 && su < n && sv < n;
+        let (k, l) = (su.clamp(0.0, n - 1.0) as i32, sv.clamp(0.0, n - 1.0) as i32);
+        let receiver = A::mul_add(gv, l as f32 - v, A::mul_add(gu, k as f32 - u, z)) + bias;
+        receiver_m[j] = if inside { receiver } else { f32::INFINITY };
+        // Shifts and masks: TILE and the map size are powers of two.
+        let map = p.first + j as i32;
+        index[j] = map * map_texels + (((l >> 2) * tiles_per_row + (k >> 2)) << 4) + ((l & (tile - 1)) << 2) + (k & (tile - 1));
+    }
+}
+
+/// a·b in the instruction set's arithmetic.
+#[inline(always)]
+fn dot3<A: Arith>(a: [f32; 3], b: [f32; 3]) -> f32 {
+    A::mul_add(a[2], b[2], A::mul_add(a[1], b[1], a[0] * b[0]))
+}
+
 /// The bounding box's centre and the largest distance of a vertex from it (with a
 /// relative margin so that no vertex lands on the map's outer edge).
 fn bounding_sphere(mesh: &Mesh) -> ([f64; 3], f64) {
-    let Some(b) = mesh.bounding_box() else { return ([0.0; 3], 0.0) };
+    let Some(b) = mesh.bounding_box() else {
+        return ([0.0; 3], 0.0);
+    };
     let c = [0, 1, 2].map(|k| 0.5 * (b.min_m[k] + b.max_m[k]));
     let r = mesh.positions_m.iter().filter(|p| p.iter().all(|x| x.is_finite())).map(|&p| dot(sub(p, c), sub(p, c))).fold(0.0f64, f64::max).sqrt();
     (c, r * (1.0 + 1e-3))
@@ -364,7 +451,9 @@ fn rasterise(mesh: &Mesh, centre_m: [f64; 3], frame: &Frame, cull_back_faces: bo
         let v_hi = floor_in(a[1].max(b[1]).max(c[1]), last);
         let u_min = a[0].min(b[0]).min(c[0]);
         let u_max = a[0].max(b[0]).max(c[0]);
-        let (Some(v_lo), Some(v_hi)) = (v_lo, v_hi) else { continue };
+        let (Some(v_lo), Some(v_hi)) = (v_lo, v_hi) else {
+            continue;
+        };
         // Barycentric weights and depth as affine functions g(x, y) = gx x + gy y + g0.
         let inv_area = 1.0 / area;
         let weight = |p: [f64; 3], q: [f64; 3]| {
@@ -376,7 +465,9 @@ fn rasterise(mesh: &Mesh, centre_m: [f64; 3], frame: &Frame, cull_back_faces: bo
         };
         let ws = [weight(b, c), weight(c, a), weight(a, b)];
         let z = [0, 1, 2].map(|k| ws[0][k] * a[2] + ws[1][k] * b[2] + ws[2][k] * c[2]);
-        let (Some(u_lo), Some(u_hi)) = (ceil_in(u_min, last), floor_in(u_max, last)) else { continue };
+        let (Some(u_lo), Some(u_hi)) = (ceil_in(u_min, last), floor_in(u_max, last)) else {
+            continue;
+        };
         if (u_hi + 1 - u_lo.min(u_hi + 1)) * (v_hi + 1 - v_lo.min(v_hi + 1)) <= SMALL_BOX_TEXELS {
             // A few texels (a sky map's facet): test each centre, no divisions and no
             // branch on the test (inside or not is a coin toss at a facet's edges).
@@ -406,7 +497,9 @@ fn rasterise(mesh: &Mesh, centre_m: [f64; 3], frame: &Frame, cull_back_faces: bo
                     x_hi = f64::NEG_INFINITY;
                 }
             }
-            let (Some(k_lo), Some(k_hi)) = (ceil_in(x_lo, last), floor_in(x_hi, last)) else { continue };
+            let (Some(k_lo), Some(k_hi)) = (ceil_in(x_lo, last), floor_in(x_hi, last)) else {
+                continue;
+            };
             for k in k_lo..=k_hi {
                 store(map, k, l, n, (z[0] * k as f64 + z[1] * y + z[2]) as f32);
             }
