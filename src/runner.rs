@@ -43,6 +43,9 @@ pub enum RunError {
     Complete { run: String },
 }
 
+/// Called once with the simulated devices' handles (tests inject faults through it).
+pub type SimDevicesHook = Box<dyn FnOnce(&SimHandles) + Send>;
+
 /// Everything about a session that is not the plan or the rig.
 pub struct RunOptions {
     pub pause: PauseBehavior,
@@ -55,7 +58,7 @@ pub struct RunOptions {
     pub threads: usize,
     /// Called with the simulated devices' handles before the session starts (tests
     /// inject faults through it; a real rig has none).
-    pub on_sim_devices: Option<Box<dyn FnOnce(&SimHandles) + Send>>,
+    pub on_sim_devices: Option<SimDevicesHook>,
     /// Which simulator a new dry run uses; `None`: the twin when the rig has a
     /// `[world]`, else the plain simulators. A resumed run uses the one its
     /// `plan.json` recorded, whatever this says.

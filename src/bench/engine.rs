@@ -128,16 +128,14 @@ pub fn interrupted_run(plan: &Plan, rig: &LoadedRig, runs_root: &Path, how: Inte
         }
         Err(e) => return Err(e.to_string()),
     };
-    for _ in 0..4 {
-        match resume_run(&run, RunOptions::default()) {
-            Ok(r) if r.outcome.exit == ExitStatus::Done => return Ok(run),
-            Ok(r) => return Err(format!("resume ended {:?}: {}", r.outcome.exit, r.outcome.reason)),
-            // The interruption came after the last pose: the first session completed.
-            Err(RunError::Complete { .. }) => return Ok(run),
-            Err(e) => return Err(e.to_string()),
-        }
+    // One resume must finish the run: every interruption here is a single one.
+    match resume_run(&run, RunOptions::default()) {
+        Ok(r) if r.outcome.exit == ExitStatus::Done => Ok(run),
+        Ok(r) => Err(format!("resume ended {:?}: {}", r.outcome.exit, r.outcome.reason)),
+        // The interruption came after the last pose: the first session completed.
+        Err(RunError::Complete { .. }) => Ok(run),
+        Err(e) => Err(e.to_string()),
     }
-    Err("resume did not finish".into())
 }
 
 /// Documents that differ between an uninterrupted run and runs interrupted each way at

@@ -71,8 +71,8 @@ fn bilinear(image: &Image, x: f64, y: f64) -> Option<[f64; 3]> {
         if !image.object_mask[i] {
             return None;
         }
-        for c in 0..3 {
-            out[c] += w * image.rgb[i][c];
+        for (o, v) in out.iter_mut().zip(image.rgb[i]) {
+            *o += w * v;
         }
     }
     Some(out)

@@ -14,6 +14,9 @@ use vilcap_scene::ContentHash;
 
 pub const JOURNAL_FORMAT_VERSION: u32 = 1;
 
+// A journal line is read or written one at a time; boxing the start document would buy
+// nothing but an indirection in every match.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "doc", rename_all = "kebab-case")]
 pub enum Document {

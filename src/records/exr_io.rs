@@ -256,7 +256,7 @@ pub fn read_exr_channels(path: &Path) -> RecordsResult<ExrImage> {
     let mut attributes = BTreeMap::new();
     for (k, v) in &layer.attributes.other {
         let value = render_attribute(v);
-        if k.to_string() == "vilcap" {
+        if k.to_string().as_str() == "vilcap" {
             let meta: BTreeMap<String, String> = serde_json::from_str(&value)
                 .map_err(|e| exr_error(path, format!("attribute `vilcap` is not vilcap metadata: {e}")))?;
             attributes.extend(meta);

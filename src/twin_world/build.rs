@@ -67,7 +67,7 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         .collect();
     let rho = spec.screen.reflectance_fraction;
     let rho_mean = (rho[0] + rho[1] + rho[2]) / 3.0;
-    if !(rho_mean > 0.0) {
+    if rho_mean.is_nan() || rho_mean <= 0.0 {
         return Err(invalid("world.screen.reflectance_fraction", format!("{rho:?} reflects nothing: the screen shows no light")));
     }
     let screen = ScreenConfig {
@@ -124,7 +124,7 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
 
     let object = RigObject {
         mesh: world.object_mesh.clone(),
-        surface: RigSurface::Material(Arc::new(world.object_material.clone())),
+        surface: RigSurface::Material(Arc::new(world.object_material)),
         reference_point_board_m: world.object_bounds.centre_m,
     };
     let rig_world = RigWorld {

@@ -223,7 +223,7 @@ fn white_patch_radiance(rig: &PreparedRig, screen: &ScreenRadiance, o: [f64; 3])
         let Some(f) = f else { continue };
         let d: [f64; 3] = std::array::from_fn(|k| f.centre_m[k] - o[k]);
         let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        if !(r2 > 0.0) {
+        if r2.is_nan() || r2 <= 0.0 {
             continue;
         }
         let r = r2.sqrt();

@@ -136,7 +136,7 @@ impl ProjectorSuite {
         use crate::projector::{FrameContent, ProjectorFrame};
         let inactive = Unconfigured::new(device).configure().map_err(|f| format!("configure: {}", f.error))?;
         let (width, height) = inactive.resolution();
-        if width == 0 || height == 0 || !(inactive.refresh_hz() > 0.0) {
+        if width == 0 || height == 0 || inactive.refresh_hz().is_nan() || inactive.refresh_hz() <= 0.0 {
             return Err(format!("resolution {width}x{height} at {} Hz", inactive.refresh_hz()));
         }
         let mut p = inactive.activate().map_err(|f| format!("activate: {}", f.error))?;

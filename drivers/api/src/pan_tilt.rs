@@ -146,7 +146,9 @@ impl<T: PanTilt + ?Sized> PanTilt for Box<T> {
 /// model and the simulators share this one function, so a dry run's schedule is exact.
 pub fn trapezoid_duration_secs(distance_rad: f64, speed_rad_per_sec: f64, accel_rad_per_sec2: f64) -> f64 {
     let d = distance_rad.abs();
-    if d == 0.0 || !(speed_rad_per_sec > 0.0) || !(accel_rad_per_sec2 > 0.0) {
+    // NaN speeds and accelerations count as no motion, like zero ones.
+    let positive = |x: f64| x > 0.0;
+    if d == 0.0 || !positive(speed_rad_per_sec) || !positive(accel_rad_per_sec2) {
         return 0.0;
     }
     let ramp_distance = speed_rad_per_sec * speed_rad_per_sec / accel_rad_per_sec2;

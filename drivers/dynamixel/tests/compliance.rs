@@ -192,6 +192,6 @@ fn the_driver_passes_the_compliance_suite_on_real_hardware_when_a_port_is_named(
     let clock: Arc<dyn Clock> = Arc::new(WallClock::new());
     let link = open_serial("pan_tilt", &port, baud).unwrap();
     let driver = DynamixelPanTilt::new(DynamixelConfig::new("pan_tilt", 1, 2), Box::new(link));
-    let step = std::f64::consts::TAU / POSITIONS_PER_TURN as f64;
+    let step = std::f64::consts::TAU / POSITIONS_PER_TURN;
     PanTiltSuite { clock, tolerance_rad: 3.0 * step, move_bound_secs: 120.0 }.run(Box::new(driver)).unwrap();
 }

@@ -328,7 +328,7 @@ impl Camera for TwinCamera {
         let (w, h) = (self.config.width_px, self.config.height_px);
         let fits = roi.width > 0 && roi.height > 0 && roi.x.checked_add(roi.width).is_some_and(|r| r <= w) && roi.y.checked_add(roi.height).is_some_and(|b| b <= h);
         // A Bayer ROI must start on the mosaic's 2 × 2 grid, or its colours would shift.
-        let on_grid = self.settings.pixel_format != PixelFormat::BayerRggb16 || (roi.x % 2 == 0 && roi.y % 2 == 0);
+        let on_grid = self.settings.pixel_format != PixelFormat::BayerRggb16 || (roi.x.is_multiple_of(2) && roi.y.is_multiple_of(2));
         if !(fits && on_grid) {
             return Err(DeviceError::Limit {
                 device: self.name(),

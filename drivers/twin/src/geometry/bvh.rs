@@ -4,6 +4,7 @@
 
 use vilcap_scene::mesh::Mesh;
 
+use super::aabb::ray_hits_aabb;
 use super::bvh_build::{build, Node};
 use super::error::GeometryError;
 use super::hit::Hit;
@@ -27,27 +28,6 @@ impl std::fmt::Debug for Bvh {
     }
 }
 
-/// Slab test: does the ray enter the box within (t_min, t_max)? An axis the ray runs
-/// parallel to is tested by position (0 · ∞ would be NaN for an origin on a face, and
-/// rays through vertices along an axis are common in tests and calibration targets).
-/// The exit distance gets a relative slack of 1e-12 so that rounding cannot drop a ray
-/// that grazes a face of the box through a triangle edge lying in it.
-fn hits_box(node: &Node, origin: [f64; 3], inv_dir: [f64; 3], t_min: f64, t_max: f64) -> bool {
-    let (mut lo, mut hi) = (t_min, t_max);
-    for k in 0..3 {
-        if inv_dir[k].is_infinite() {
-            if origin[k] < node.min_m[k] || origin[k] > node.max_m[k] {
-                return false;
-            }
-            continue;
-        }
-        let t0 = (node.min_m[k] - origin[k]) * inv_dir[k];
-        let t1 = (node.max_m[k] - origin[k]) * inv_dir[k];
-        lo = lo.max(t0.min(t1));
-        hi = hi.min(t0.max(t1));
-    }
-    lo <= hi + 1e-12 * hi.abs().max(lo.abs())
-}
 
 impl Bvh {
     /// Builds the hierarchy. Refuses (never panics on) an index out of range, a
@@ -161,7 +141,7 @@ impl Bvh {
         while top > 0 {
             top -= 1;
             let node = &self.nodes[stack[top] as usize];
-            if !hits_box(node, ray.origin_m, inv_dir, t_min, *t_max) {
+            if !ray_hits_aabb(&node.min_m, &node.max_m, ray.origin_m, inv_dir, t_min, *t_max) {
                 continue;
             }
             if node.count > 0 {

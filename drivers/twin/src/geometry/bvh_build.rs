@@ -7,6 +7,8 @@
 //! where the two give trees of similar quality, and the median split is balanced by
 //! construction (depth ⌈log2(n / MAX_LEAF)⌉, so the recursion cannot run deep).
 
+use super::aabb::triangle_bounds as bounds;
+
 pub const MAX_LEAF: usize = 4;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,19 +28,6 @@ pub struct Built {
     pub order: Vec<u32>,
 }
 
-fn bounds(corners: &[[[f64; 3]; 3]], ids: &[u32]) -> ([f64; 3], [f64; 3]) {
-    let mut min = [f64::INFINITY; 3];
-    let mut max = [f64::NEG_INFINITY; 3];
-    for &t in ids {
-        for p in &corners[t as usize] {
-            for k in 0..3 {
-                min[k] = min[k].min(p[k]);
-                max[k] = max[k].max(p[k]);
-            }
-        }
-    }
-    (min, max)
-}
 
 fn centroid(c: &[[f64; 3]; 3], axis: usize) -> f64 {
     (c[0][axis] + c[1][axis] + c[2][axis]) / 3.0

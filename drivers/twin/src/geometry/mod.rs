@@ -16,6 +16,7 @@
 // `!(x > 0.0)` is how these checks refuse NaN along with the out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub(crate) mod aabb;
 mod bvh;
 mod bvh_build;
 mod camera;

@@ -23,6 +23,7 @@
 
 use vilcap_scene::mesh::Mesh;
 
+use crate::geometry::aabb::{ray_hits_aabb, triangle_bounds as bounds};
 use crate::geometry::vec3::{cross, dot, norm, sub};
 use crate::geometry::{BARYCENTRIC_TOLERANCE, PARALLEL_TOLERANCE};
 
@@ -223,7 +224,7 @@ impl PointOccluders<'_> {
             top -= 1;
             let node = &occ.nodes[stack[top] as usize];
             let hi = [0, 1, 2].map(|k| if self.n[k] > 0.0 { node.max_m[k] } else { node.min_m[k] });
-            if !(dot(sub(hi, self.origin), self.n) > -occ.margin_m) || !hits_box(node, self.origin, inv) {
+            if !(dot(sub(hi, self.origin), self.n) > -occ.margin_m) || !ray_hits_aabb(&node.min_m, &node.max_m, self.origin, inv, 0.0, f64::INFINITY) {
                 continue;
             }
             if node.count > 0 {
@@ -242,37 +243,7 @@ impl PointOccluders<'_> {
     }
 }
 
-/// Slab test for t ∈ (0, ∞), with the geometry BVH's handling of axis-parallel rays
-/// and its relative slack on the exit distance.
-fn hits_box(node: &Node, origin: [f64; 3], inv_dir: [f64; 3]) -> bool {
-    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
-    for k in 0..3 {
-        if inv_dir[k].is_infinite() {
-            if origin[k] < node.min_m[k] || origin[k] > node.max_m[k] {
-                return false;
-            }
-            continue;
-        }
-        let t0 = (node.min_m[k] - origin[k]) * inv_dir[k];
-        let t1 = (node.max_m[k] - origin[k]) * inv_dir[k];
-        lo = lo.max(t0.min(t1));
-        hi = hi.min(t0.max(t1));
-    }
-    lo <= hi + 1e-12 * hi.abs().max(lo.abs())
-}
 
-fn bounds(corners: &[[[f64; 3]; 3]], ids: &[u32]) -> ([f64; 3], [f64; 3]) {
-    let (mut min, mut max) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for &t in ids {
-        for p in &corners[t as usize] {
-            for k in 0..3 {
-                min[k] = min[k].min(p[k]);
-                max[k] = max[k].max(p[k]);
-            }
-        }
-    }
-    (min, max)
-}
 
 fn centroid(c: &[[f64; 3]; 3], axis: usize) -> f64 {
     (c[0][axis] + c[1][axis] + c[2][axis]) / 3.0

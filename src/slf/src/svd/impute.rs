@@ -241,7 +241,7 @@ fn least_squares(a: DMatrix<f64>, b: DVector<f64>) -> Option<DVector<f64>> {
     let n = a.ncols();
     let mut ata = a.tr_mul(&a);
     let lambda = BOOTSTRAP_RIDGE_REL * ata.trace() / n.max(1) as f64;
-    if !(lambda > 0.0) {
+    if lambda.is_nan() || lambda <= 0.0 {
         return None;
     }
     for i in 0..n {
