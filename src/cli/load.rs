@@ -22,6 +22,28 @@ pub fn load_plan(sequence: Option<&Path>, global: &Global, dry_run: bool) -> Res
     Ok((plan, rig))
 }
 
+/// A dry run on the twin renders the rig's `[world]`: a world the renderer cannot
+/// render (a light path it does not model) is bad input, refused before a run folder
+/// exists — not a failed run.
+pub fn check_twin_world(rig: &LoadedRig) -> Result<()> {
+    let Some(world) = rig.world.as_ref() else { return Ok(()) };
+    let decimation = vilcap::twin_world::TwinRenderOptions::dry_run().projector_decimation;
+    use vilcap::twin_world::TwinWorldError;
+    match vilcap::twin_world::rig_world(&rig.rig, world, decimation) {
+        Ok(_) => Ok(()),
+        Err(TwinWorldError::NotModelled { field, reason, .. } | TwinWorldError::Invalid { field, reason, .. }) => {
+            // `field` is dotted from [world]: the last part is the key, the rest its table.
+            let (table, key) = field.rsplit_once('.').unwrap_or(("world", field.as_str()));
+            let location = vilcap_scene::input_error::find_key(&rig.text, table, key, 0);
+            Err(InputError::new(InputErrorKind::Contradiction, rig.source.clone(), format!("{reason} (or dry-run with --plain-sim)"))
+                .at(location)
+                .field(field.clone())
+                .into())
+        }
+        Err(e) => Err(InputError::new(InputErrorKind::InvalidValue, rig.source.clone(), format!("{e} (or dry-run with --plain-sim)")).into()),
+    }
+}
+
 /// Free bytes where runs go. Tests may inject it (`VILCAP_FREE_BYTES`, test builds only).
 fn free_space(runs_root: &Path) -> std::io::Result<u64> {
     #[cfg(feature = "test-hooks")]

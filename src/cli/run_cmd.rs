@@ -3,7 +3,7 @@
 
 use crate::cli::args::{CaptureArgs, Global, ResumeArgs, RunArgs, RunRef};
 use crate::cli::exit;
-use crate::cli::load::load_plan;
+use crate::cli::load::{check_twin_world, load_plan};
 use crate::cli::logging;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -83,6 +83,9 @@ fn report(result: &RunResult, planned_secs: f64, wall: Instant) -> ExitCode {
 fn start(sequence: Option<&std::path::Path>, name: Option<&str>, global: &Global, dry_run: bool, simulator: Option<DrySimulator>) -> Result<ExitCode> {
     let wall = Instant::now();
     let (plan, rig) = load_plan(sequence, global, dry_run)?;
+    if dry_run && simulator != Some(DrySimulator::Plain) {
+        check_twin_world(&rig)?;
+    }
     let run = RunDir::create(&global.runs_root, name.unwrap_or(&plan.sequence_name))?;
     logging::also_to(&run.log_path());
     tracing::info!(

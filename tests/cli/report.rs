@@ -27,3 +27,30 @@ fn a_report_of_the_demo_dry_run_counts_every_pose_and_frame_and_writes_its_plots
         }
     }
 }
+
+#[test]
+fn a_world_the_twin_cannot_render_is_refused_before_any_run_and_plain_sim_still_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let calib = tmp.path().join("calibration");
+    let rig_dir = calib.join("sim");
+    std::fs::create_dir_all(&rig_dir).unwrap();
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(repo.join("calibration/sim/rig.toml")).unwrap();
+    // Light bouncing inside the object: a path the twin does not render yet.
+    let text = text.replace("object_interreflection = false", "object_interreflection = true");
+    assert!(text.contains("object_interreflection = true"), "the sim rig names the switch");
+    std::fs::write(rig_dir.join("rig.toml"), text).unwrap();
+    std::fs::copy(repo.join("calibration/sim/calibration.toml"), rig_dir.join("calibration.toml")).unwrap();
+    let seq = tmp.path().join("demo.toml");
+    std::fs::copy(repo.join("sequences/demo.toml"), &seq).unwrap();
+    let runs = tmp.path().join("runs");
+
+    let out = crate::support::vilcap_cmd_in(&runs, &calib, &["dry-run", seq.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("rig.toml:") && err.contains("object_interreflection") && err.contains("--plain-sim"), "{err}");
+    assert!(!runs.exists() || std::fs::read_dir(&runs).unwrap().next().is_none(), "no run folder for refused input");
+
+    let out = crate::support::vilcap_cmd_in(&runs, &calib, &["dry-run", seq.to_str().unwrap(), "--plain-sim"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}
