@@ -105,12 +105,9 @@ fn borrowed_masks(data: &crate::bench::slf_data::ViewData, complete: &[usize], c
     Ok(known)
 }
 
-/// A deterministic number in [−1, 1) from an integer (SplitMix64).
+/// A deterministic number in [−1, 1) from an integer.
 fn hash_unit(x: u64) -> f64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    use vilcap_twin::hash::{splitmix64, unit_from_hash};
+    2.0 * unit_from_hash(splitmix64(x)) - 1.0
 }
 

@@ -10,5 +10,6 @@
 pub mod devices;
 pub mod geometry;
 pub mod ground_truth;
+pub mod hash;
 pub mod rig;
 pub mod sensor;

@@ -18,7 +18,7 @@
 
 pub(crate) mod aabb;
 mod bvh;
-mod bvh_build;
+pub(crate) mod bvh_build;
 mod camera;
 mod error;
 mod hit;

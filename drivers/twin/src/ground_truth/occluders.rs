@@ -23,25 +23,15 @@
 
 use vilcap_scene::mesh::Mesh;
 
-use crate::geometry::aabb::{ray_hits_aabb, triangle_bounds as bounds};
+use crate::geometry::aabb::ray_hits_aabb;
+use crate::geometry::bvh_build::{build, Built, Node};
 use crate::geometry::vec3::{cross, dot, norm, sub};
 use crate::geometry::{BARYCENTRIC_TOLERANCE, PARALLEL_TOLERANCE};
 
-const MAX_LEAF: usize = 4;
 /// Up to this many candidates are tested one by one; more go through the BVH.
 const BRUTE_FORCE_MAX: usize = 24;
 /// Past this many candidates, no cone is made (and the list is not complete).
 const CONE_MAX: usize = 256;
-
-#[derive(Debug, Clone, Copy)]
-struct Node {
-    min_m: [f64; 3],
-    max_m: [f64; 3],
-    /// Leaf: first triangle; interior: left child (the right one follows).
-    first: u32,
-    /// Leaf: triangle count; interior: 0.
-    count: u32,
-}
 
 #[derive(Debug, Clone, Copy)]
 struct Tri {
@@ -66,13 +56,8 @@ impl Occluders {
     /// has refused such a mesh before a render gets here).
     pub fn build(mesh: &Mesh, margin_m: f64) -> Occluders {
         let corners: Vec<[[f64; 3]; 3]> = (0..mesh.triangles.len()).filter_map(|t| mesh.corners_m(t)).collect();
-        let mut order: Vec<u32> = (0..corners.len() as u32).collect();
-        let mut nodes = Vec::new();
-        if !corners.is_empty() {
-            let (min_m, max_m) = bounds(&corners, &order);
-            nodes.push(Node { min_m, max_m, first: 0, count: 0 });
-            split(&corners, &mut order, &mut nodes, 0, 0);
-        }
+        // The geometry BVH's own build (median split, leaves of 4), over these corners.
+        let Built { nodes, order } = build(&corners);
         let corners: Vec<[[f64; 3]; 3]> = order.iter().map(|&t| corners[t as usize]).collect();
         let tris = corners
             .iter()
@@ -241,42 +226,4 @@ impl PointOccluders<'_> {
         }
         false
     }
-}
-
-
-
-fn centroid(c: &[[f64; 3]; 3], axis: usize) -> f64 {
-    (c[0][axis] + c[1][axis] + c[2][axis]) / 3.0
-}
-
-/// Median split on the centroids' longest axis (bvh_build.rs's rule; depth stays
-/// ⌈log2(n / 4)⌉, so the 64-entry stacks above hold any mesh that fits in memory).
-fn split(corners: &[[[f64; 3]; 3]], order: &mut [u32], nodes: &mut Vec<Node>, node: usize, first: usize) {
-    let len = order.len();
-    if len <= MAX_LEAF {
-        nodes[node].first = first as u32;
-        nodes[node].count = len as u32;
-        return;
-    }
-    let (mut cmin, mut cmax) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for &t in order.iter() {
-        for k in 0..3 {
-            let c = centroid(&corners[t as usize], k);
-            cmin[k] = cmin[k].min(c);
-            cmax[k] = cmax[k].max(c);
-        }
-    }
-    let axis = (0..3).fold(0, |best, k| if cmax[k] - cmin[k] > cmax[best] - cmin[best] { k } else { best });
-    order.sort_by(|&a, &b| centroid(&corners[a as usize], axis).total_cmp(&centroid(&corners[b as usize], axis)).then(a.cmp(&b)));
-    let mid = len / 2;
-    let left = nodes.len();
-    let (lo, hi) = order.split_at_mut(mid);
-    let (lmin, lmax) = bounds(corners, lo);
-    let (rmin, rmax) = bounds(corners, hi);
-    nodes.push(Node { min_m: lmin, max_m: lmax, first: 0, count: 0 });
-    nodes.push(Node { min_m: rmin, max_m: rmax, first: 0, count: 0 });
-    nodes[node].first = left as u32;
-    nodes[node].count = 0;
-    split(corners, lo, nodes, left, first);
-    split(corners, hi, nodes, left + 1, first + mid);
 }

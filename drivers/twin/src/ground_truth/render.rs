@@ -187,17 +187,8 @@ fn check(options: &RenderOptions, surface: &Surface<'_>) -> Result<(), GroundTru
     Ok(())
 }
 
-/// splitmix64: a counter-based hash, so sample k of pixel p is the same on any thread.
-fn hash(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-fn unit_interval(z: u64) -> f64 {
-    (z >> 11) as f64 / (1u64 << 53) as f64
-}
+// Counter-based, so sample k of pixel p is the same on any thread.
+use crate::hash::{splitmix64 as hash, unit_from_hash as unit_interval};
 
 struct PixelResult {
     radiance: [f64; 3],

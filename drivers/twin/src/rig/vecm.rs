@@ -34,18 +34,8 @@ pub(crate) fn frame(origin: [f64; 3], x: [f64; 3], y: [f64; 3], z: [f64; 3]) -> 
     Isometry3::from_parts(nalgebra::Translation3::from(Vector3::from(origin)), nalgebra::UnitQuaternion::from_rotation_matrix(&rot))
 }
 
-/// splitmix64: the deterministic hash behind textures and sub-pixel jitter.
-pub(crate) fn mix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// Hash → [0, 1).
-pub(crate) fn unit_from(h: u64) -> f64 {
-    (h >> 11) as f64 / (1u64 << 53) as f64
-}
+// The deterministic hash behind textures and sub-pixel jitter.
+pub(crate) use crate::hash::{splitmix64 as mix64, unit_from_hash as unit_from};
 
 /// Sum of the channels: the scalar weight of a radiance (0 only where all are 0).
 pub(crate) fn weight(rgb: [f64; 3]) -> f64 {
