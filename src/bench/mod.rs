@@ -2,6 +2,9 @@
 
 pub mod engine;
 pub mod figure;
+pub mod illumination;
+pub mod illumination_multiplex;
+pub mod illumination_rig;
 pub mod slf;
 pub mod slf_data;
 pub mod twin;
@@ -13,15 +16,17 @@ pub enum Area {
     Engine,
     Twin,
     Slf,
+    Illumination,
 }
 
 impl Area {
-    pub const ALL: [Area; 3] = [Area::Engine, Area::Twin, Area::Slf];
+    pub const ALL: [Area; 4] = [Area::Engine, Area::Twin, Area::Slf, Area::Illumination];
     pub fn name(self) -> &'static str {
         match self {
             Area::Engine => "engine",
             Area::Twin => "twin",
             Area::Slf => "slf",
+            Area::Illumination => "illumination",
         }
     }
 }
@@ -33,5 +38,6 @@ pub fn run_area(area: Area, accuracy: bool, timing: bool) -> Result<Vec<Figure>,
         Area::Engine => engine::figures(accuracy, timing, scratch.path()),
         Area::Twin => twin::figures(accuracy, timing),
         Area::Slf => slf::figures(accuracy, timing),
+        Area::Illumination => illumination::figures(accuracy, timing),
     }
 }

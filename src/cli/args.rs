@@ -159,6 +159,7 @@ pub enum BenchArea {
     Engine,
     Twin,
     Slf,
+    Illumination,
 }
 
 #[derive(Debug, Args)]

@@ -13,6 +13,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         BenchArea::Engine => vec![Area::Engine],
         BenchArea::Twin => vec![Area::Twin],
         BenchArea::Slf => vec![Area::Slf],
+        BenchArea::Illumination => vec![Area::Illumination],
     };
     let (accuracy, timing) = match (args.accuracy, args.timing) {
         (false, false) => (true, true),

@@ -4,9 +4,10 @@
 //! validity mask: a saturated sample in any frame with a non-zero weight invalidates
 //! that pixel.
 //!
-//! Work is split into fixed chunks of pixels, whatever the thread count, and every
-//! reduction adds the chunks' partial sums in chunk order: the result is the same bits
-//! on one thread as on many (a resumed dry run must equal an uninterrupted one).
+//! Each pixel's sums depend only on its own samples, in frame order, and the one
+//! reduction (the mean) adds fixed chunks' partial sums in chunk order: the result is
+//! the same bits on one thread as on many (a resumed dry run must equal an
+//! uninterrupted one).
 
 use vilcap_api::Frame;
 
@@ -16,9 +17,10 @@ pub const CHUNK_PIXELS: usize = 4096;
 pub struct PoseAccumulator {
     pub width: u32,
     pub height: u32,
-    sum: Vec<f64>,
-    variance: Vec<f64>,
-    valid: Vec<bool>,
+    sum: Vec<f32>,
+    variance: Vec<f32>,
+    /// 1 while every weighted sample of the pixel was below saturation.
+    valid: Vec<u8>,
     threads: usize,
 }
 
@@ -41,32 +43,48 @@ pub struct PoseResult {
     pub mean_value: f64,
 }
 
-struct FrameTerms {
-    weight: f64,
-    dt: f64,
-    k: f64,
+/// One frame's linearisation as tables over every raw code: what the sample adds to
+/// `H` (`w (z − pedestal) / Δt`) and to its variance (`w² var(z) / Δt²`, shot noise of
+/// the signal plus read noise, in counts²), so the per-pixel work is two loads and two
+/// adds whatever the response. Codes at or above saturation invalidate the pixel.
+struct FrameTables {
+    value: Vec<f32>,
+    variance: Vec<f32>,
     saturated: u16,
-    pedestal: f64,
-    read_var_counts: f64,
+    weighted: bool,
 }
 
-fn add_chunk(t: &FrameTerms, z: &[u16], sum: &mut [f64], variance: &mut [f64], valid: &mut [bool]) {
-    for i in 0..z.len() {
-        if t.weight != 0.0 && z[i] >= t.saturated {
-            valid[i] = false;
+impl FrameTables {
+    fn new(weight: f64, dt: f64, k: f64, pedestal: f64, read_var_counts: f64, bit_depth: u32) -> FrameTables {
+        let codes = 1usize << bit_depth.clamp(1, 16);
+        let mut value = Vec::with_capacity(codes);
+        let mut variance = Vec::with_capacity(codes);
+        for z in 0..codes {
+            let counts = z as f64 - pedestal;
+            value.push((weight * counts / dt) as f32);
+            let var_z = counts.max(0.0) / k + read_var_counts;
+            variance.push((weight * weight * var_z / (dt * dt)) as f32);
         }
-        let counts = z[i] as f64 - t.pedestal;
-        sum[i] += t.weight * counts / t.dt;
-        // var(z) in counts²: shot noise of the signal plus read noise.
-        let var_z = counts.max(0.0) / t.k + t.read_var_counts;
-        variance[i] += t.weight * t.weight * var_z / (t.dt * t.dt);
+        FrameTables { value, variance, saturated: (codes - 1) as u16, weighted: weight != 0.0 }
+    }
+}
+
+fn add_chunk(t: &FrameTables, z: &[u16], sum: &mut [f32], variance: &mut [f32], valid: &mut [u8]) {
+    let last = t.value.len() - 1;
+    for i in 0..z.len() {
+        // Codes beyond the bit depth cannot come from the sensor; clamp them to its top,
+        // where they count as saturated.
+        let code = (z[i] as usize).min(last);
+        sum[i] += t.value[code];
+        variance[i] += t.variance[code];
+        valid[i] &= u8::from(!t.weighted || z[i] < t.saturated);
     }
 }
 
 impl PoseAccumulator {
     pub fn new(width: u32, height: u32, threads: usize) -> Self {
         let n = (width * height) as usize;
-        PoseAccumulator { width, height, sum: vec![0.0; n], variance: vec![0.0; n], valid: vec![true; n], threads: threads.max(1) }
+        PoseAccumulator { width, height, sum: vec![0.0; n], variance: vec![0.0; n], valid: vec![1; n], threads: threads.max(1) }
     }
 
     /// Add one frame with its weight. Frames of another size are refused (a changed
@@ -82,35 +100,29 @@ impl PoseAccumulator {
                 self.height
             ));
         }
+        if frame.samples.len() != self.sum.len() {
+            return Err(format!("frame holds {} samples for {}x{} pixels", frame.samples.len(), self.width, self.height));
+        }
         let k = noise.electrons_per_count / 10f64.powf(frame.meta.gain_db / 20.0);
-        let terms = FrameTerms {
+        let tables = FrameTables::new(
             weight,
-            dt: frame.meta.exposure_secs,
+            frame.meta.exposure_secs,
             k,
-            saturated: frame.saturation_counts(),
-            pedestal: frame.meta.pedestal_counts,
-            read_var_counts: (noise.read_noise_electrons / k).powi(2),
-        };
-        let chunks: Vec<_> = frame
-            .samples
-            .chunks(CHUNK_PIXELS)
-            .zip(self.sum.chunks_mut(CHUNK_PIXELS))
-            .zip(self.variance.chunks_mut(CHUNK_PIXELS))
-            .zip(self.valid.chunks_mut(CHUNK_PIXELS))
-            .map(|(((z, s), v), ok)| (z, s, v, ok))
-            .collect();
-        let per_thread = chunks.len().div_ceil(self.threads).max(1);
-        let terms = &terms;
-        let mut chunks = chunks;
+            frame.meta.pedestal_counts,
+            (noise.read_noise_electrons / k).powi(2),
+            frame.meta.bit_depth,
+        );
+        let per_thread = self.sum.len().div_ceil(CHUNK_PIXELS).div_ceil(self.threads).max(1) * CHUNK_PIXELS;
+        let tables = &tables;
         std::thread::scope(|scope| {
-            while !chunks.is_empty() {
-                let take = per_thread.min(chunks.len());
-                let batch: Vec<_> = chunks.drain(..take).collect();
-                scope.spawn(move || {
-                    for (z, s, v, ok) in batch {
-                        add_chunk(terms, z, s, v, ok);
-                    }
-                });
+            for (((z, s), v), ok) in frame
+                .samples
+                .chunks(per_thread)
+                .zip(self.sum.chunks_mut(per_thread))
+                .zip(self.variance.chunks_mut(per_thread))
+                .zip(self.valid.chunks_mut(per_thread))
+            {
+                scope.spawn(move || add_chunk(tables, z, s, v, ok));
             }
         });
         Ok(())
@@ -123,8 +135,8 @@ impl PoseAccumulator {
         for (s, ok) in self.sum.chunks(CHUNK_PIXELS).zip(self.valid.chunks(CHUNK_PIXELS)) {
             let mut part = 0.0f64;
             for (v, good) in s.iter().zip(ok) {
-                if *good {
-                    part += v;
+                if *good == 1 {
+                    part += f64::from(*v);
                     valid_pixels += 1;
                 }
             }
@@ -134,9 +146,9 @@ impl PoseAccumulator {
         PoseResult {
             width: self.width,
             height: self.height,
-            value: self.sum.iter().map(|v| *v as f32).collect(),
-            valid: self.valid.iter().map(|v| if *v { 1.0 } else { 0.0 }).collect(),
-            variance: self.variance.iter().map(|v| *v as f32).collect(),
+            value: self.sum,
+            valid: self.valid.iter().map(|v| f32::from(*v)).collect(),
+            variance: self.variance,
             valid_pixels,
             mean_value,
         }

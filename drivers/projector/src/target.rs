@@ -9,13 +9,9 @@ use std::sync::mpsc;
 const BYTES_PER_TEXEL: u32 = 4;
 
 pub struct RenderTarget {
-    width: u32,
-    height: u32,
     texture: wgpu::Texture,
     view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    /// Rows in a texture→buffer copy start at multiples of COPY_BYTES_PER_ROW_ALIGNMENT.
-    padded_row_bytes: u32,
+    readback: TextureReadback,
 }
 
 impl RenderTarget {
@@ -31,14 +27,7 @@ impl RenderTarget {
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let padded_row_bytes = padded_row_bytes(width);
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("projector read-back"),
-            size: padded_row_bytes as u64 * height as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        RenderTarget { width, height, texture, view, readback, padded_row_bytes }
+        RenderTarget { texture, view, readback: TextureReadback::new(device, width, height) }
     }
 
     pub fn view(&self) -> &wgpu::TextureView {
@@ -47,29 +36,50 @@ impl RenderTarget {
 
     /// Record the copy of the output into the read-back buffer.
     pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row_bytes),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
-        );
+        self.readback.encode_copy(encoder, &self.texture);
     }
 
     /// Map the read-back buffer (after the copy was submitted) and return the image as
     /// tightly packed RGB8, row 0 at the top, padding and alpha dropped.
     pub fn read_rgb(&self, gpu: &GpuContext, timeout_secs: f64) -> Result<Vec<u8>, ProjectorError> {
-        let slice = self.readback.slice(..);
+        self.readback.read_rgb(gpu, timeout_secs)
+    }
+}
+
+/// A mappable buffer that an RGBA8 texture of one size is copied into.
+pub struct TextureReadback {
+    width: u32,
+    height: u32,
+    buffer: wgpu::Buffer,
+    /// Rows in a texture→buffer copy start at multiples of COPY_BYTES_PER_ROW_ALIGNMENT.
+    padded_row_bytes: u32,
+}
+
+impl TextureReadback {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> TextureReadback {
+        let padded_row_bytes = padded_row_bytes(width);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("projector read-back"),
+            size: padded_row_bytes as u64 * height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        TextureReadback { width, height, buffer, padded_row_bytes }
+    }
+
+    pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_row_bytes), rows_per_image: Some(self.height) },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
+    }
+
+    pub fn read_rgb(&self, gpu: &GpuContext, timeout_secs: f64) -> Result<Vec<u8>, ProjectorError> {
+        let slice = self.buffer.slice(..);
         let (tx, rx) = mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |result| {
             // The receiver lives until we have read it below; a failed send cannot happen.
@@ -85,7 +95,7 @@ impl RenderTarget {
             let mapped = slice.get_mapped_range().map_err(|e| ProjectorError::Link(format!("read-back range: {e}")))?;
             strip_padding(&mapped, self.width, self.height, self.padded_row_bytes)
         };
-        self.readback.unmap();
+        self.buffer.unmap();
         Ok(rgb)
     }
 }

@@ -5,6 +5,7 @@
 mod support;
 
 mod compliance;
+mod compose;
 mod lifecycle;
 mod readback;
 mod texture;

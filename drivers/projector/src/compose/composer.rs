@@ -1,0 +1,266 @@
+//! Running the compose shader: static per-rig buffers (pixels), per-probe buffers (the
+//! mip chain), per-window masks, and a small per-frame upload (pose, levels).
+
+use super::packing::{pack_pixels, pack_tables};
+use crate::config::HeadlessConfig;
+use crate::error::ProjectorError;
+use crate::gpu::GpuContext;
+use crate::target::TextureReadback;
+use vilcap_illumination::compose::{ComposeSetup, FramePose, ProbeMips, ScreenPixels};
+
+const SHADER: &str = include_str!("../../../../shaders/compose.wgsl");
+const WORKGROUP: u32 = 8;
+const PARAMS_BYTES: u64 = 112;
+
+pub struct GpuComposer {
+    gpu: GpuContext,
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    params: wgpu::Buffer,
+    pixels: wgpu::Buffer,
+    mask: wgpu::Buffer,
+    use_mask: bool,
+    probe: Option<(wgpu::Buffer, ProbeMips)>,
+    tables: Option<wgpu::Buffer>,
+    bind_group: Option<wgpu::BindGroup>,
+    output: wgpu::Texture,
+    readback: TextureReadback,
+    setup: ComposeSetup,
+    width: u32,
+    height: u32,
+    timeout_secs: f64,
+}
+
+fn f32_bytes(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn u32_bytes(values: &[u32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+impl GpuComposer {
+    /// Open a device (the config's adapter choice) and upload the rig's pixels.
+    pub fn open(config: &HeadlessConfig, screen: &ScreenPixels, setup: &ComposeSetup) -> Result<GpuComposer, ProjectorError> {
+        if screen.regions.count() != setup.regions.len() {
+            return Err(ProjectorError::Gpu(format!("compose: {} region colours for {} regions", setup.regions.len(), screen.regions.count())));
+        }
+        let gpu = GpuContext::open(config)?;
+        let (width, height) = (screen.width, screen.height);
+        let device = gpu.device.clone();
+        let built = gpu.checked(|| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("compose.wgsl"), source: wgpu::ShaderSource::Wgsl(SHADER.into()) });
+            let storage = |binding: u32| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: true }, has_dynamic_offset: false, min_binding_size: None },
+                count: None,
+            };
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("compose"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                        count: None,
+                    },
+                    storage(1),
+                    storage(2),
+                    storage(3),
+                    storage(4),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 5,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::StorageTexture {
+                            access: wgpu::StorageTextureAccess::WriteOnly,
+                            format: wgpu::TextureFormat::Rgba8Unorm,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                        },
+                        count: None,
+                    },
+                ],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("compose"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("compose"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("cs_main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false });
+            let params = buffer("compose params", PARAMS_BYTES, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+            let pixel_words = pack_pixels(screen);
+            let pixels = buffer("compose pixels", (pixel_words.len() * 16) as u64, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST);
+            let mask = buffer("compose mask", (u64::from(width * height).div_ceil(32) * 4).max(4), wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST);
+            let output = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("composed frame"),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let flat: Vec<f32> = pixel_words.iter().flatten().copied().collect();
+            gpu.queue.write_buffer(&pixels, 0, &f32_bytes(&flat));
+            (pipeline, layout, params, pixels, mask, output)
+        })?;
+        let (pipeline, layout, params, pixels, mask, output) = built;
+        let readback = TextureReadback::new(&device, width, height);
+        Ok(GpuComposer {
+            gpu,
+            pipeline,
+            layout,
+            params,
+            pixels,
+            mask,
+            use_mask: false,
+            probe: None,
+            tables: None,
+            bind_group: None,
+            output,
+            readback,
+            setup: setup.clone(),
+            width,
+            height,
+            timeout_secs: config.gpu_timeout_secs,
+        })
+    }
+
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.gpu.adapter_info
+    }
+
+    /// The composed frame of the last [`Self::compose`].
+    pub fn texture(&self) -> &wgpu::Texture {
+        &self.output
+    }
+
+    pub fn set_probe(&mut self, mips: &ProbeMips) -> Result<(), ProjectorError> {
+        if mips.levels.is_empty() || mips.levels.iter().any(|l| l.width == 0 || l.height == 0 || l.rgba.len() != (l.width * l.height) as usize) {
+            return Err(ProjectorError::Gpu("compose: the probe's mip chain is empty or a level is not width × height".into()));
+        }
+        let texels: Vec<f32> = mips.levels.iter().flat_map(|l| l.rgba.iter().flatten().copied()).collect();
+        let bytes = (texels.len() * 4) as u64;
+        let limit = u64::from(self.gpu.device.limits().max_storage_buffer_binding_size);
+        if bytes > limit {
+            return Err(ProjectorError::Gpu(format!("compose: the probe's mip chain is {bytes} bytes, over this device's storage limit of {limit}; use a smaller lat-long width")));
+        }
+        let (words, _) = pack_tables(&self.setup, mips, &[]);
+        let device = self.gpu.device.clone();
+        let queue = self.gpu.queue.clone();
+        let (probe, tables) = self.gpu.checked(|| {
+            let probe = device.create_buffer(&wgpu::BufferDescriptor { label: Some("compose probe"), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+            queue.write_buffer(&probe, 0, &f32_bytes(&texels));
+            let tables = device.create_buffer(&wgpu::BufferDescriptor { label: Some("compose tables"), size: (words.len() * 4) as u64, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+            (probe, tables)
+        })?;
+        self.probe = Some((probe, mips.clone()));
+        self.tables = Some(tables);
+        self.rebind()
+    }
+
+    /// The window mask (1 = lit), or `None` for every pixel lit.
+    pub fn set_mask(&mut self, mask: Option<&[u8]>) -> Result<(), ProjectorError> {
+        let n = (self.width * self.height) as usize;
+        match mask {
+            None => self.use_mask = false,
+            Some(m) if m.len() != n => return Err(ProjectorError::Gpu(format!("compose: window mask has {} values for {n} pixels", m.len()))),
+            Some(m) => {
+                let mut bits = vec![0u32; n.div_ceil(32)];
+                for (i, lit) in m.iter().enumerate() {
+                    if *lit != 0 {
+                        bits[i / 32] |= 1 << (i % 32);
+                    }
+                }
+                self.gpu.queue.write_buffer(&self.mask, 0, &u32_bytes(&bits));
+                self.use_mask = true;
+            }
+        }
+        Ok(())
+    }
+
+    fn rebind(&mut self) -> Result<(), ProjectorError> {
+        let (Some((probe, _)), Some(tables)) = (&self.probe, &self.tables) else { return Ok(()) };
+        let view = self.output.create_view(&wgpu::TextureViewDescriptor::default());
+        let device = self.gpu.device.clone();
+        let group = self.gpu.checked(|| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("compose"),
+                layout: &self.layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: self.pixels.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: probe.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 3, resource: tables.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 4, resource: self.mask.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&view) },
+                ],
+            })
+        })?;
+        self.bind_group = Some(group);
+        Ok(())
+    }
+
+    /// Compose one frame into [`Self::texture`]: region `l` shows `frame_levels[l]`.
+    pub fn compose(&mut self, pose: &FramePose, frame_levels: &[Option<i32>]) -> Result<(), ProjectorError> {
+        let (Some((_, mips)), Some(tables), Some(group)) = (&self.probe, &self.tables, &self.bind_group) else {
+            return Err(ProjectorError::Gpu("compose: no probe set".into()));
+        };
+        if frame_levels.len() != self.setup.regions.len() {
+            return Err(ProjectorError::Gpu(format!("compose: {} frame levels for {} regions", frame_levels.len(), self.setup.regions.len())));
+        }
+        let (words, at) = pack_tables(&self.setup, mips, frame_levels);
+        let m = pose.probe_from_world;
+        let o = pose.object_point_world_m;
+        let mut params = f32_bytes(&[m[0][0], m[0][1], m[0][2], 0.0, m[1][0], m[1][1], m[1][2], 0.0, m[2][0], m[2][1], m[2][2], 0.0, o[0], o[1], o[2], 0.0]);
+        params.extend(u32_bytes(&[
+            self.width,
+            self.height,
+            self.setup.range.min as u32,
+            self.setup.range.count() as u32,
+            mips.levels.len() as u32,
+            self.setup.regions.len() as u32,
+            u32::from(self.use_mask),
+            at.showable,
+            at.pow10,
+            at.region,
+            at.mip,
+            at.row_sr,
+        ]));
+        debug_assert_eq!(params.len() as u64, PARAMS_BYTES);
+        let queue = &self.gpu.queue;
+        let device = &self.gpu.device;
+        self.gpu.checked(|| {
+            queue.write_buffer(&self.params, 0, &params);
+            queue.write_buffer(tables, 0, &u32_bytes(&words));
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("compose") });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("compose"), timestamp_writes: None });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, group, &[]);
+                pass.dispatch_workgroups(self.width.div_ceil(WORKGROUP), self.height.div_ceil(WORKGROUP), 1);
+            }
+            queue.submit([encoder.finish()]);
+        })
+    }
+
+    /// Compose and read back: RGB8, row 0 at the top.
+    pub fn compose_rgb(&mut self, pose: &FramePose, frame_levels: &[Option<i32>]) -> Result<Vec<u8>, ProjectorError> {
+        self.compose(pose, frame_levels)?;
+        let device = &self.gpu.device;
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("compose read-back") });
+        self.readback.encode_copy(&mut encoder, &self.output);
+        self.gpu.queue.submit([encoder.finish()]);
+        self.readback.read_rgb(&self.gpu, self.timeout_secs)
+    }
+
+    /// Wait for submitted frames (for timing).
+    pub fn wait(&self) -> Result<(), ProjectorError> {
+        self.gpu.wait_idle(self.timeout_secs)
+    }
+}
