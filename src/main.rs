@@ -9,6 +9,9 @@ use std::process::ExitCode;
 use vilcap::engine::ControlAction;
 
 fn main() -> ExitCode {
+    // Before any thread exists: Mesa's software GPU wants a private runtime directory
+    // and prints an error on every device it opens without one.
+    vilcap_projector::ensure_runtime_dir();
     let cli = Cli::parse();
     cli::logging::init(cli.global.verbose, cli.global.quiet);
     let g = &cli.global;

@@ -126,6 +126,7 @@ struct Devices {
     sim: Option<SimHandles>,
     clock: Arc<dyn Clock>,
     virtual_clock: Option<VirtualClock>,
+    composer: Option<Box<dyn crate::engine::PatternComposer>>,
 }
 
 /// What a dry run simulates: which simulator, and for the twin the rig's resolved
@@ -135,6 +136,8 @@ struct DryRunSim<'a> {
     world: Option<&'a World>,
     twin_render: &'a crate::twin_world::TwinRenderOptions,
     threads: usize,
+    /// The plan's probe, when its patterns show one.
+    probe: Option<&'a crate::plan::PlanProbe>,
 }
 
 /// The devices a rig names. A dry run simulates every one on a virtual clock (plain,
@@ -153,11 +156,28 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
                 sim
             }
         };
+        // Probe frames are composed from the twin's true calibration of the rig's
+        // [world], whichever simulator shows them (the plain camera sees their mean).
+        let composer = match dry.probe {
+            Some(probe) => {
+                let world = dry.world.ok_or_else(|| {
+                    RunError::Rig(format!("rig {}: the plan shows a light probe, which needs a screen calibration; this rig has neither one nor a [world] to take it from", rig.name))
+                })?;
+                let frames = crate::probe_frames::twin_probe_frames(rig, world, probe).map_err(|e| RunError::Rig(format!("rig {}: composing the probe: {e}", rig.name)))?;
+                match &frames.cpu_reason {
+                    None => tracing::info!("probe frames composed by shaders/compose.wgsl"),
+                    Some(why) => tracing::warn!("probe frames composed by the CPU reference of shaders/compose.wgsl (no GPU: {why})"),
+                }
+                Some(Box::new(frames) as Box<dyn crate::engine::PatternComposer>)
+            }
+            None => None,
+        };
         return Ok(Devices {
             set: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
             sim: Some(sim.handles),
             clock,
             virtual_clock: Some(vc),
+            composer,
         });
     }
     // A capture runs on the wall clock, with every device's traffic in the run's wire log.
@@ -175,6 +195,7 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
         sim: d.sim,
         clock,
         virtual_clock: None,
+        composer: None,
     })
 }
 
@@ -214,7 +235,13 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
         Some(state) => state.pan_tilt,
         None => park_position(&rig.rig),
     };
-    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads };
+    if !dry_run && plan.probe.is_some() {
+        return Err(RunError::Rig(format!(
+            "rig {}: probe patterns on a real rig need its screen, flat-field, response and mixing calibration, which this build does not read yet; dry-run it on the twin",
+            rig.rig.name
+        )));
+    }
+    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref() };
     let devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
     tracing::info!("{}", if dry_run { format!("dry run on {}", simulator.describe()) } else { "capture on the rig's devices".to_string() });
     let name = run.name.clone();
@@ -244,6 +271,7 @@ fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, mut o
         software: software(),
         dry_run,
         threads: opts.threads,
+        composer: d.composer,
     };
     (setup, d.sim, d.clock)
 }
@@ -279,13 +307,23 @@ fn run_world(run: &RunDir, rig: &RigFile, folder: Option<&Path>) -> Result<Optio
 /// The devices a recorded run runs on again: for a dry run the simulator `plan.json`
 /// recorded (the twin's world from the run's rig copy), else the rig's drivers.
 fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64, initial: PanTiltPosition, opts: Option<&RunOptions>) -> Result<Devices, RunError> {
+    // The world renders a twin run, and composes a resumed run's probe frames.
+    let composes = opts.is_some() && plan_file.plan.probe.is_some();
     let world = match (plan_file.dry_run, plan_file.dry_simulator) {
         (true, DrySimulator::Twin) => run_world(run, rig, plan_file.rig_folder.as_deref())?,
+        (true, DrySimulator::Plain) if composes => run_world(run, rig, plan_file.rig_folder.as_deref())?,
         _ => None,
     };
     let defaults = crate::twin_world::TwinRenderOptions::dry_run();
     let threads = opts.map_or(1, |o| o.threads);
-    let dry = DryRunSim { simulator: plan_file.dry_simulator, world: world.as_ref(), twin_render: opts.map_or(&defaults, |o| &o.twin_render), threads };
+    let dry = DryRunSim {
+        simulator: plan_file.dry_simulator,
+        world: world.as_ref(),
+        twin_render: opts.map_or(&defaults, |o| &o.twin_render),
+        threads,
+        // Making a rig safe shows no pattern; only a resumed run composes.
+        probe: opts.and(plan_file.plan.probe.as_ref()),
+    };
     devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))
 }
 

@@ -50,19 +50,7 @@ pub fn lab_composer_inputs(range: LevelRange) -> Result<LabCompose, String> {
     Ok(LabCompose { rig, screen_geometry, screen, setup, response, pose, object_point_world_m: board * o, scales })
 }
 
-fn mesa_runtime_dir() {
-    // Mesa warns without a private runtime directory; give it one if none is set.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        use std::os::unix::fs::DirBuilderExt;
-        let dir = std::env::temp_dir().join(format!("vilcap-bench-xdg-{}", std::process::id()));
-        if std::fs::DirBuilder::new().mode(0o700).create(&dir).is_ok() || dir.is_dir() {
-            std::env::set_var("XDG_RUNTIME_DIR", &dir);
-        }
-    }
-}
-
 fn gpu(lab: &LabCompose, mips: &ProbeMips) -> Result<GpuComposer, String> {
-    mesa_runtime_dir();
     let config = HeadlessConfig::new("bench-compose", lab.screen.width, lab.screen.height).with_adapter(AdapterChoice::Software);
     let mut composer = GpuComposer::open(&config, &lab.screen, &lab.setup).map_err(|e| format!("compose on the software GPU: {e}"))?;
     composer.set_probe(mips).map_err(|e| e.to_string())?;

@@ -2,12 +2,14 @@
 
 pub mod accumulate;
 pub mod chooser;
+pub mod compose_hook;
 pub mod control;
 pub mod devices;
 pub mod replay;
 pub mod session;
 pub mod state;
 
+pub use compose_hook::PatternComposer;
 pub use control::{send_to_file, ControlAction, ControlInbox, ControlRequest};
 pub use devices::DeviceSet;
 pub use session::{

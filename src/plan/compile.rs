@@ -26,6 +26,7 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
     check_top(&file, rig, faults)?;
     let cameras = check_cameras(&file, rig, faults)?;
     let patterns = check_patterns(&file, seq.folder.as_deref(), &cameras, rig, faults)?;
+    let probe = super::probe::check_probe(&file, seq.folder.as_deref(), &patterns, faults)?;
     if file.segments.is_empty() {
         return Err(faults.whole(InputErrorKind::EmptyPlan, "no [[segments]]: the plan has no poses").field("segments"));
     }
@@ -77,6 +78,7 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
         template,
         segments: timeline.segments,
         totals,
+        probe,
     })
 }
 

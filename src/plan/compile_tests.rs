@@ -30,15 +30,19 @@ fn the_demo_compiles_to_ten_grid_and_two_adaptive_poses() {
     assert_eq!(fixed_poses(&plan).len(), 10);
     assert!(matches!(plan.segments[1], Segment::Adaptive { count: 2, ref candidates, .. } if candidates.len() == 4));
     let t = &plan.totals;
-    assert_eq!((t.poses, t.moves, t.frames), (12, 24, 24), "12 poses × 1 camera × 2 patterns");
-    // Per pose: 2 moves, settle, 2 × (show, expose, grab), checkpoint.
-    assert_eq!(t.steps, 12 * 10);
+    assert_eq!((t.poses, t.moves, t.frames), (12, 24, 60), "12 poses × 1 camera × 5 patterns");
+    // Per pose: 2 moves, settle, 5 × (show, expose, grab), checkpoint.
+    assert_eq!(t.steps, 12 * 19);
+    // Three probe levels and two black frames whose weights cancel them.
+    assert_eq!(plan.patterns.iter().filter_map(|p| p.probe_level).collect::<Vec<_>>(), vec![-1, 0, 1]);
+    assert!(plan.patterns.iter().map(|p| p.weight).sum::<f64>().abs() < 1e-9);
+    assert_eq!(plan.probe.as_ref().map(|p| p.source.as_str()), Some("sky"));
     assert!(!plan.keep_raw_frames, "a dry run drops raw frames by default");
     assert!(demo(false).keep_raw_frames, "a real capture keeps them");
     // Pose results (12 × 160×120×3×4) and their previews (12 × 160×120×3), plus
-    // (24 + 12 + 12 + 16) journal documents.
-    assert_eq!(t.disk_bytes, 12 * 160 * 120 * 3 * 4 + 12 * 160 * 120 * 3 + 64 * 2048);
-    assert_eq!(demo(false).totals.disk_bytes, t.disk_bytes + 24 * 160 * 120 * 4, "plus mono raw frames");
+    // (60 + 12 + 12 + 16) journal documents.
+    assert_eq!(t.disk_bytes, 12 * 160 * 120 * 3 * 4 + 12 * 160 * 120 * 3 + (60 + 12 + 12 + 16) * 2048);
+    assert_eq!(demo(false).totals.disk_bytes, t.disk_bytes + 60 * 160 * 120 * 4, "plus mono raw frames");
     let grid_pans: Vec<f64> = fixed_poses(&plan).iter().take(5).map(|p| p.view.pan_rad.to_degrees().round()).collect();
     assert_eq!(grid_pans, [-90.0, -45.0, 0.0, 45.0, 90.0], "stop is inclusive");
     assert!((fixed_poses(&plan)[5].view.tilt_rad.to_degrees() - 20.0).abs() < 1e-9, "second tilt row");
@@ -127,11 +131,11 @@ fn a_pose_has_its_steps_in_order_with_frame_codes_counting_shows() {
     assert!(matches!(s[1], Step::Move { purpose: MovePurpose::Final, pan_rad, .. } if pan_rad == pose.view.pan_rad));
     assert_eq!(s[2], Step::Settle { secs: 0.25 });
     assert_eq!(s[3], Step::ShowPattern { pattern: 0, frame_code: 3 << 16 });
-    assert_eq!(s[4], Step::Expose { camera: "cam0".into(), exposure_secs: 0.02, gain_db: 0.0 });
+    assert_eq!(s[4], Step::Expose { camera: "cam0".into(), exposure_secs: 0.3, gain_db: 0.0 });
     assert_eq!(s[5], Step::Grab { camera: "cam0".into(), pattern: 0 });
     assert_eq!(s[6], Step::ShowPattern { pattern: 1, frame_code: 3 << 16 | 1 });
     assert_eq!(s.last(), Some(&Step::Checkpoint));
-    assert_eq!(s.len(), 10);
+    assert_eq!(s.len(), 19);
     // Moves use the sequence's 45 °/s and 90 °/s², in radians.
     assert!(matches!(s[0], Step::Move { speed_rad_per_sec, accel_rad_per_sec2, .. }
         if (speed_rad_per_sec - 45f64.to_radians()).abs() < 1e-12 && (accel_rad_per_sec2 - 90f64.to_radians()).abs() < 1e-12));

@@ -6,6 +6,7 @@ mod fault;
 mod locate;
 mod parse;
 mod poses;
+pub mod probe;
 pub mod schedule;
 mod segment_spec;
 pub mod sequence;
@@ -19,6 +20,8 @@ mod validate;
 mod compile_tests;
 #[cfg(test)]
 mod error_tests;
+#[cfg(test)]
+mod probe_tests;
 #[cfg(test)]
 mod test_fixture;
 

@@ -37,6 +37,29 @@ pub struct SequenceFile {
     pub patterns: Vec<PatternEntry>,
     #[serde(default)]
     pub segments: Vec<SegmentEntry>,
+    /// The light probe the `probe_level` patterns show.
+    #[serde(default)]
+    pub probe: Option<ProbeEntry>,
+}
+
+/// `[probe]`: the light probe a capture is lit by, and its exposure levels.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeEntry {
+    /// `sky` (the built-in procedural sky) or a file beside the sequence
+    /// (`.exr`, `.hdr`, `.pfm`; lat-long, angular or cube cross, told by its shape).
+    pub source: String,
+    /// Yaw, pitch, roll of the probe against the board, degrees.
+    #[serde(default)]
+    pub rotation_deg: Option<[f64; 3]>,
+    /// A factor on every probe value (a probe's absolute scale is arbitrary).
+    #[serde(default)]
+    pub scale: Option<f64>,
+    /// Lowest and highest exposure level `L` (level `L` stands for 10^L).
+    pub levels: [i32; 2],
+    /// The lat-long width the probe is resampled to (default 1024).
+    #[serde(default)]
+    pub latlong_width_px: Option<usize>,
 }
 
 fn default_grab_timeout_secs() -> f64 {
@@ -56,6 +79,10 @@ pub struct PatternEntry {
     #[serde(default)]
     pub gain_db: f64,
     pub weight: f64,
+    /// Show the `[probe]` at this level at each pose (composed per pose), instead of
+    /// `drive`/`image_file`.
+    #[serde(default)]
+    pub probe_level: Option<i32>,
 }
 
 /// One `[[segments]]` table, flat: an internally tagged enum would make serde buffer

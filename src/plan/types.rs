@@ -28,6 +28,8 @@ pub struct Plan {
     pub template: PoseTemplate,
     pub segments: Vec<Segment>,
     pub totals: PlanTotals,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<PlanProbe>,
 }
 
 /// A view: where the pan/tilt puts the object.
@@ -50,6 +52,21 @@ pub struct Pattern {
     pub gain_db: f64,
     /// Weight of this pattern's frames in the pose's result `H = Σ w_j a_j`.
     pub weight: f64,
+    /// The plan's probe composed at this level for each pose (drive is then 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe_level: Option<i32>,
+}
+
+/// The light probe of a plan with probe patterns, resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanProbe {
+    /// `sky`, or the file's absolute path.
+    pub source: String,
+    pub rotation_deg: [f64; 3],
+    pub scale: f64,
+    pub level_min: i32,
+    pub level_max: i32,
+    pub latlong_width_px: usize,
 }
 
 /// The per-pose program, the same for every view: settle, then per camera and pattern

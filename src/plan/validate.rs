@@ -92,12 +92,13 @@ pub fn check_patterns(
             let reason = format!("pattern name `{}` is already used by patterns[{first}]", p.name);
             return Err(faults.entry(InputErrorKind::Duplicate, "patterns", i, "name", reason));
         }
-        out.push(check_pattern(p, i, folder, cameras, file.grab_timeout_secs, rig, faults)?);
+        out.push(check_pattern(file, p, i, folder, cameras, file.grab_timeout_secs, rig, faults)?);
     }
     Ok(out)
 }
 
 fn check_pattern(
+    file: &SequenceFile,
     p: &PatternEntry,
     i: usize,
     folder: Option<&Path>,
@@ -111,7 +112,19 @@ fn check_pattern(
     if p.name.is_empty() {
         return Err(fault(InvalidValue, "name", "a pattern needs a non-empty name".into()));
     }
-    if p.drive.is_none() && p.image_file.is_none() {
+    if let Some(level) = p.probe_level {
+        let Some(probe) = &file.probe else {
+            return Err(fault(Contradiction, "probe_level", format!("pattern `{}` shows the probe, but the sequence has no [probe]", p.name)));
+        };
+        if p.drive.is_some() || p.image_file.is_some() {
+            return Err(fault(Contradiction, "probe_level", format!("pattern `{}` shows the probe: it has no `drive` or `image_file`", p.name)));
+        }
+        let [lo, hi] = probe.levels;
+        // Inverted levels are the [probe] table's own fault, reported there.
+        if lo <= hi && !(lo..=hi).contains(&level) {
+            return Err(fault(Limit, "probe_level", format!("level {level} is outside the probe's levels {lo} ..= {hi}")));
+        }
+    } else if p.drive.is_none() && p.image_file.is_none() {
         return Err(fault(Contradiction, "drive", format!("pattern `{}` has neither `drive` nor `image_file`: nothing to show", p.name)));
     }
     let drive = p.drive.unwrap_or([1.0; 3]);
@@ -157,6 +170,7 @@ fn check_pattern(
         exposure_secs: p.exposure_secs,
         gain_db: p.gain_db,
         weight: p.weight,
+        probe_level: p.probe_level,
     })
 }
 

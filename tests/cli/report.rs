@@ -16,7 +16,7 @@ fn a_report_of_the_demo_dry_run_counts_every_pose_and_frame_and_writes_its_plots
     let out = vilcap_cmd(&runs, &["report", run.to_str().unwrap(), "--png", png.to_str().unwrap()]).output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("poses 12/12, frames 24/24"), "{text}");
+    assert!(text.contains("poses 12/12, frames 60/60"), "{text}");
     assert!(text.contains("session ended Done"), "{text}");
     for name in ["pose_durations_secs", "pose_mean_values", "frames_per_pose", "saturated_pixels_per_pose", "interruptions_per_pose"] {
         let img = image::open(png.join(format!("{name}.png"))).unwrap_or_else(|e| panic!("{name}: {e}")).to_rgb8();

@@ -49,6 +49,9 @@ fn the_demo_dry_run_on_the_twin_renders_the_object_in_every_pose_result_and_prev
     assert_eq!(r.outcome.poses_done, plan.totals.poses);
     let plan_json = std::fs::read_to_string(r.run.abs("plan.json")).unwrap();
     assert!(plan_json.contains("\"dry_simulator\": \"twin\""), "plan.json records the simulator");
+    // Its frames are the built-in sky composed per pose, at three levels.
+    assert_eq!(plan.patterns.iter().filter(|p| p.probe_level.is_some()).count(), 3);
+    assert!(plan_json.contains("\"probe_level\""), "plan.json keeps the probe patterns");
     let journal = read_journal(&r.run.journal_path()).unwrap();
     let views: Vec<_> = journal.docs.iter().filter_map(|d| if let Document::Checkpoint(c) = d { Some((c.pose_index, c.view)) } else { None }).collect();
     assert_eq!(views.len(), plan.totals.poses);
@@ -59,12 +62,13 @@ fn the_demo_dry_run_on_the_twin_renders_the_object_in_every_pose_result_and_prev
         let object: Vec<f64> = h.iter().zip(&on).filter(|(_, m)| **m).map(|(v, _)| *v as f64).collect();
         let background: Vec<f64> = h.iter().zip(&off).filter(|(_, m)| **m).map(|(v, _)| *v as f64).collect();
         assert!(object.len() > 200 && background.len() > 2000, "pose {i}: {} object, {} background pixels", object.len(), background.len());
-        // White minus black is positive on the object, and far above the background's noise.
+        // The probe's light minus black is positive on the object, and far above the
+        // background's noise.
         let positive = object.iter().filter(|v| **v > 0.0).count();
         assert_eq!(positive, object.len(), "pose {i}: white − black ≤ 0 on {} object pixels", object.len() - positive);
         let (m_obj, m_bg) = (mean(object.iter().copied()), mean(background.iter().copied()));
         let sd_bg = mean(background.iter().map(|v| (v - m_bg).powi(2))).sqrt();
-        assert!(m_obj > 20.0 * sd_bg.max(m_bg.abs()), "pose {i}: object {m_obj}, background {m_bg} ± {sd_bg}");
+        assert!(m_obj > 10.0 * sd_bg.max(m_bg.abs()), "pose {i}: object {m_obj}, background {m_bg} ± {sd_bg}");
         // And a person sees it: the preview's object is far brighter than its background.
         let png = image::open(r.run.abs(&r.run.preview_rel_path(i, "cam0"))).unwrap().to_luma8();
         let (p_obj, p_bg) = (

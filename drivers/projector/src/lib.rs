@@ -13,8 +13,10 @@ mod gpu;
 pub mod headless;
 pub mod pipeline;
 pub mod quantize;
+mod runtime_dir;
 mod target;
 
 pub use config::{AdapterChoice, HeadlessConfig};
+pub use runtime_dir::ensure_runtime_dir;
 pub use error::ProjectorError;
 pub use headless::{HeadlessProjector, Readback};

@@ -105,6 +105,8 @@ pub struct SessionSetup {
     pub dry_run: bool,
     /// Worker threads for per-frame image work; results do not depend on it.
     pub threads: usize,
+    /// Composes the frames of probe patterns (none: the plan has none).
+    pub composer: Option<Box<dyn crate::engine::PatternComposer>>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -155,6 +157,7 @@ pub struct Session {
     reason: String,
     noise: NoiseModel,
     threads: usize,
+    composer: std::sync::Mutex<Option<Box<dyn crate::engine::PatternComposer>>>,
 }
 
 type Flow<T> = Result<T, EngineError>;
@@ -233,6 +236,7 @@ impl Session {
                 read_noise_electrons: physics.read_noise_electrons,
             },
             threads: setup.threads,
+            composer: std::sync::Mutex::new(setup.composer),
         };
         (s, setup.devices, setup.software, setup.dry_run)
     }

@@ -65,7 +65,7 @@ impl Session {
             }
             Step::Settle { secs } => self.clock.sleep_secs(*secs),
             Step::ShowPattern { pattern, frame_code } => {
-                let frame = self.projector_frame(*pattern, *frame_code, rig.projector.resolution())?;
+                let frame = self.projector_frame(*pattern, *frame_code, rig.projector.resolution(), pose.view)?;
                 let presented = rig.projector.show(&frame)?;
                 if presented.frame_code != Some(*frame_code) {
                     return Err(StepError::Data(format!(
@@ -143,11 +143,17 @@ impl Session {
         Ok(())
     }
 
-    pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32)) -> Result<ProjectorFrame, StepError> {
+    pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32), view: crate::plan::View) -> Result<ProjectorFrame, StepError> {
         let p = self.plan.patterns.get(pattern).ok_or_else(|| StepError::Data(format!("no pattern {pattern}")))?;
-        let content = match &p.image_file {
-            None => FrameContent::Uniform(p.drive_rgb),
-            Some(file) => FrameContent::Pixels(load_pattern_image(file, p.drive_rgb, width, height).map_err(StepError::Data)?),
+        let content = match (p.probe_level, &p.image_file) {
+            (Some(level), _) => {
+                let mut composer = self.composer.lock().unwrap_or_else(|e| e.into_inner());
+                let composer = composer.as_mut().ok_or_else(|| StepError::Data(format!("pattern `{}` shows the probe, but this run has no compositor", p.name)))?;
+                let drive = composer.compose(level, view, width, height).map_err(|e| StepError::Data(format!("composing pattern `{}`: {e}", p.name)))?;
+                FrameContent::Pixels(drive)
+            }
+            (None, None) => FrameContent::Uniform(p.drive_rgb),
+            (None, Some(file)) => FrameContent::Pixels(load_pattern_image(file, p.drive_rgb, width, height).map_err(StepError::Data)?),
         };
         Ok(ProjectorFrame { frame_code, width, height, content })
     }
