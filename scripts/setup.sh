@@ -7,8 +7,11 @@ cd "$(dirname "$0")/.."
 # System packages the crates need (../shared/design/build-notes.md): serialport needs
 # libudev; the AprilTag bindings need Debian's libapriltag and clang for bindgen; the
 # headless projector renders on Mesa's software Vulkan (lavapipe); the SLF figures
-# light the twin's object with a CC0 probe from blender-data (courtyard.exr).
-packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1 blender-data)
+# light the twin's object with a CC0 probe from blender-data (courtyard.exr); GigE
+# Vision cameras go through Debian's libaravis (whose .pc needs libusb) and are tested
+# against its fake camera (aravis-tools); board poses use Debian's OpenCV.
+packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1 blender-data
+  libaravis-dev libusb-1.0-0-dev aravis-tools aravis-tools-cli libopencv-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

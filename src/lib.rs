@@ -9,6 +9,7 @@ pub mod embedded;
 pub mod engine;
 pub mod plan;
 pub mod probe_frames;
+pub mod real_cameras;
 pub mod real_devices;
 pub mod records;
 pub mod rig_state;

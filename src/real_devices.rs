@@ -1,7 +1,8 @@
 //! The devices a rig file names, built from their drivers for a real capture: serial
-//! pan/tilt units behind a wire log, the headless projector. Cameras and the projector
-//! window arrive with their issue; until then a capture may pair real devices with the
-//! plain simulators for the rest (which then see a still object).
+//! pan/tilt units behind a wire log, the headless projector, GigE Vision and still
+//! cameras (`real_cameras.rs`). The projector window and V4L2 cameras arrive with their
+//! issue; until then a capture may pair real devices with the plain simulators for the
+//! rest (which then see a still object).
 
 use std::sync::Arc;
 use vilcap_api::{Camera, Clock, DeviceError, Logged, PanTilt, PanTiltPosition, Projector, WireLog};
@@ -79,10 +80,12 @@ pub fn build(rig: &RigFile, seed: u64, initial: PanTiltPosition, clock: Arc<dyn 
     for (spec, sim_camera) in rig.cameras.iter().zip(sims.cameras) {
         match spec.driver {
             CameraDriver::Sim => cameras.push(sim_camera),
-            other => {
+            CameraDriver::Aravis => cameras.push(crate::real_cameras::aravis(spec, &clock)),
+            CameraDriver::Still => cameras.push(crate::real_cameras::still_folder(spec, &clock)?),
+            CameraDriver::V4l => {
                 return Err(DeviceError::Unsupported {
                     device: spec.name.clone(),
-                    what: format!("no {other:?} camera driver in this build yet"),
+                    what: "no V4L2 camera driver in this build yet (use `aravis`, `still` or `sim`)".into(),
                 })
             }
         }
