@@ -1,5 +1,7 @@
 //! `vilcap bench <area>`: every figure an issue names, measured when the command runs.
 
+pub mod drivers;
+pub mod drivers_board;
 pub mod engine;
 pub mod figure;
 pub mod illumination;
@@ -17,16 +19,18 @@ pub enum Area {
     Twin,
     Slf,
     Illumination,
+    Drivers,
 }
 
 impl Area {
-    pub const ALL: [Area; 4] = [Area::Engine, Area::Twin, Area::Slf, Area::Illumination];
+    pub const ALL: [Area; 5] = [Area::Engine, Area::Twin, Area::Slf, Area::Illumination, Area::Drivers];
     pub fn name(self) -> &'static str {
         match self {
             Area::Engine => "engine",
             Area::Twin => "twin",
             Area::Slf => "slf",
             Area::Illumination => "illumination",
+            Area::Drivers => "drivers",
         }
     }
 }
@@ -39,5 +43,6 @@ pub fn run_area(area: Area, accuracy: bool, timing: bool) -> Result<Vec<Figure>,
         Area::Twin => twin::figures(accuracy, timing),
         Area::Slf => slf::figures(accuracy, timing),
         Area::Illumination => illumination::figures(accuracy, timing),
+        Area::Drivers => drivers::figures(accuracy, timing),
     }
 }

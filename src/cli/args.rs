@@ -160,6 +160,7 @@ pub enum BenchArea {
     Twin,
     Slf,
     Illumination,
+    Drivers,
 }
 
 #[derive(Debug, Args)]

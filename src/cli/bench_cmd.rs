@@ -14,6 +14,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         BenchArea::Twin => vec![Area::Twin],
         BenchArea::Slf => vec![Area::Slf],
         BenchArea::Illumination => vec![Area::Illumination],
+        BenchArea::Drivers => vec![Area::Drivers],
     };
     let (accuracy, timing) = match (args.accuracy, args.timing) {
         (false, false) => (true, true),

@@ -52,4 +52,32 @@ pub enum AprilTagError {
     /// A board file whose extension is neither `.toml` nor `.json`.
     #[error("{path}: board files must end in .toml or .json")]
     UnknownBoardFormat { path: PathBuf },
+    /// The camera's calibration fails its own checks (`CameraIntrinsics::validate`).
+    #[error("camera intrinsics: {reason}")]
+    InvalidIntrinsics { reason: String },
+    #[error("invalid pose setting {field}: {reason}")]
+    InvalidPoseConfig {
+        field: &'static str,
+        reason: &'static str,
+    },
+    /// A frame the tracker cannot read: its samples disagree with its size, or its size
+    /// with the camera's calibration.
+    #[error("frame: {reason}")]
+    InvalidFrame { reason: String },
+    /// OpenCV refused or failed (`operation` is the OpenCV function).
+    #[error("OpenCV {operation}: {message}")]
+    OpenCv {
+        operation: &'static str,
+        message: String,
+    },
+}
+
+impl AprilTagError {
+    /// Wraps an OpenCV error with the name of the call that raised it.
+    pub(crate) fn opencv(operation: &'static str) -> impl FnOnce(opencv::Error) -> AprilTagError {
+        move |e| AprilTagError::OpenCv {
+            operation,
+            message: e.to_string(),
+        }
+    }
 }

@@ -6,6 +6,8 @@
 //! - `geometry`: rays, cameras, a BVH over the object's mesh.
 //! - `ground_truth`: the object under a probe as a distant light (full, or restricted to a
 //!   direction mask), with the reference figures it is judged by.
+//! - `target`: a flat textured target (a fiducial board) seen through a lens with
+//!   distortion and the sensor, with its pose known.
 
 pub mod devices;
 pub mod geometry;
@@ -13,3 +15,4 @@ pub mod ground_truth;
 pub mod hash;
 pub mod rig;
 pub mod sensor;
+pub mod target;

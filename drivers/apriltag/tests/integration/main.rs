@@ -3,5 +3,8 @@
 mod board_detect;
 mod board_file;
 mod board_geometry;
+mod board_image;
+mod board_pose;
 mod common;
 mod detect_basics;
+mod frame_gray;

@@ -63,7 +63,7 @@
 mod emitters;
 mod error;
 mod mirror;
-mod polygon;
+pub(crate) mod polygon;
 mod prepared;
 mod radiance;
 mod render;
@@ -73,7 +73,7 @@ mod shade;
 mod spread;
 mod transport;
 mod truth;
-mod vecm;
+pub(crate) mod vecm;
 mod world;
 
 pub use emitters::EmitterTree;
