@@ -34,7 +34,7 @@ pub fn board_pose_check(poses: usize, seed: u64) -> Result<BoardPoseCheck, Strin
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let scene = BoardScene::new(seed, threads)?;
     // The camera is the rig's origin, so the tracker's world_from_board is camera_from_board.
-    let mut tracker = AprilTagTracker::new("bench-tracker", &scene.board, &scene.intrinsics, &TrackerConfig::default()).map_err(|e| e.to_string())?;
+    let mut tracker = AprilTagTracker::new("bench-tracker", &scene.board, scene.intrinsics(), &TrackerConfig::default()).map_err(|e| e.to_string())?;
     let centre = scene.centre_m();
     let (mut rot2, mut t2, mut res2) = (0.0, 0.0, 0.0);
     let (mut rot_max, mut t_max, mut found, mut missed) = (0.0f64, 0.0f64, 0usize, 0usize);

@@ -5,77 +5,44 @@
 //! decentring, its centre 0.5 m ahead and up to 40 × 30 mm off the axis, tilted
 //! independently about the board's x and y axes over ±40° and turned anywhere in its
 //! plane; each pose's draws come from `splitmix64` of the seed and the pose's index.
-//! Each image is the twin's (`vilcap_twin::target`): every pixel's corners through the
-//! inverted lens onto the board's plane, the printed cells box-filtered exactly, the
-//! optics' PSF (σ 0.5 px) and vignetting (20 % at the corners, the rig file's defaults),
-//! then the reference 12-bit sensor with photon, dark and read noise on.
+//! Each image is the twin's (`vilcap_apriltag::twin_board` over `vilcap_twin::target`):
+//! every pixel's corners through the inverted lens onto the board's plane, the printed
+//! cells box-filtered exactly, the optics' PSF (σ 0.5 px) and vignetting (20 % at the
+//! corners, the rig file's defaults), then the reference 12-bit sensor with photon, dark
+//! and read noise on.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use vilcap_api::{ClockTime, Frame};
-use vilcap_apriltag::{Board, RenderScale, BLACK};
-use vilcap_scene::calibration::{CameraIntrinsics, DistortionModel, Pose, INTRINSICS_FORMAT_VERSION};
+use vilcap_api::Frame;
+use vilcap_apriltag::twin_board::TwinBoardCamera;
+use vilcap_apriltag::Board;
+use vilcap_scene::calibration::CameraIntrinsics;
 use vilcap_twin::hash::{splitmix64, unit_from_hash};
-use vilcap_twin::sensor::{FrameStamp, SensorModel};
-use vilcap_twin::target::{render_target, LensMap, TargetRenderOptions, TargetShot, TargetTexture};
 
 pub const DISTANCE_M: f64 = 0.5;
 pub const TILT_MAX_DEG: f64 = 40.0;
 /// How far the board's centre is off the optical axis at most, x and y.
 pub const OFF_AXIS_MAX_M: [f64; 2] = [0.04, 0.03];
-pub const BLACK_REFLECTANCE: f64 = 0.05;
-pub const WHITE_REFLECTANCE: f64 = 0.85;
-/// What lies beyond the board's paper.
-pub const BACKGROUND_REFLECTANCE: f64 = 0.25;
-/// White paper of the board's margin around the black squares, in cells.
-pub const MARGIN_CELLS: u32 = 2;
 
 pub fn board() -> Board {
     Board { rows: 3, cols: 4, tag_size_m: 0.04, tag_spacing_m: 0.01, first_id: 0 }
 }
 
-/// The camera's calibration, as exact as the twin's: the tracker is given the truth.
-pub fn intrinsics() -> CameraIntrinsics {
-    CameraIntrinsics {
-        format_version: INTRINSICS_FORMAT_VERSION,
-        image_width_px: 1024,
-        image_height_px: 768,
-        fx_px: 1100.0,
-        fy_px: 1100.0,
-        cx_px: 514.2,
-        cy_px: 381.9,
-        distortion_model: DistortionModel::PlumbBob,
-        distortion_coefficients: vec![-0.12, 0.09, 3e-4, -2e-4, -0.02],
-        camera_from_world: Pose::IDENTITY,
-    }
-}
-
 pub struct BoardScene {
     pub board: Board,
-    pub intrinsics: CameraIntrinsics,
-    lens: LensMap,
-    texture: TargetTexture,
-    render: TargetRenderOptions,
-    shot: TargetShot,
+    camera: TwinBoardCamera,
     seed: u64,
 }
 
 impl BoardScene {
     pub fn new(seed: u64, threads: usize) -> Result<BoardScene, String> {
         let board = board();
-        let intrinsics = intrinsics();
-        let lens = LensMap::new(&intrinsics).map_err(|e| e.to_string())?;
-        let texture = board_texture(&board)?;
-        let shot = TargetShot {
-            sensor: SensorModel::reference(),
-            exposure_secs: 0.01,
-            // White paper at the image centre: 0.6 × 0.01 s × 1.5e6 × 0.85 ≈ 7650 e of
-            // the 10 000 e full well.
-            white_photons_per_sec: 1.5e6,
-            vignetting_at_corner: 0.2,
-            seed,
-            threads,
-        };
-        Ok(BoardScene { board, intrinsics, lens, texture, render: TargetRenderOptions { psf_sigma_px: 0.5, threads }, shot, seed })
+        let camera = TwinBoardCamera::new(&board, threads).map_err(|e| e.to_string())?;
+        Ok(BoardScene { board, camera, seed })
+    }
+
+    /// The camera's calibration, as exact as the twin's: the tracker is given the truth.
+    pub fn intrinsics(&self) -> &CameraIntrinsics {
+        &self.camera.intrinsics
     }
 
     /// The board's centre (of its black squares) in the board frame.
@@ -97,32 +64,8 @@ impl BoardScene {
 
     /// The frame the camera delivers of the board at `camera_from_board` (exposure `k`).
     pub fn frame(&self, camera_from_board: &Isometry3<f64>, k: usize) -> Result<Frame, String> {
-        let reflectance = render_target(&self.intrinsics, &self.lens, camera_from_board, &self.texture, &self.render).map_err(|e| e.to_string())?;
-        let stamp = FrameStamp {
-            camera: "bench".into(),
-            sequence_number: k as u64,
-            exposure_start: ClockTime::ZERO,
-            received: ClockTime::ZERO,
-            device_timestamp_secs: None,
-        };
-        let shot = TargetShot { seed: splitmix64(self.seed.wrapping_add(k as u64)), ..self.shot.clone() };
-        shot.frame(&reflectance, stamp).map_err(|e| e.to_string())
+        self.camera.frame(camera_from_board, splitmix64(self.seed.wrapping_add(k as u64)), k as u64).map_err(|e| e.to_string())
     }
-}
-
-/// The printed board as the twin's texture: one texel per cell, so every edge is a texel
-/// edge (spacing and margin are whole cells).
-fn board_texture(board: &Board) -> Result<TargetTexture, String> {
-    let scale = RenderScale::per_cell(board, 1, MARGIN_CELLS).map_err(|e| e.to_string())?;
-    let img = board.render(&scale).map_err(|e| e.to_string())?;
-    Ok(TargetTexture {
-        width_texels: img.width,
-        height_texels: img.height,
-        reflectance: img.pixels.iter().map(|p| if *p == BLACK { BLACK_REFLECTANCE } else { WHITE_REFLECTANCE }).collect(),
-        texel_size_m: board.cell_size_m().map_err(|e| e.to_string())?,
-        origin_m: [-scale.margin_m, -scale.margin_m],
-        background_reflectance: BACKGROUND_REFLECTANCE,
-    })
 }
 
 #[cfg(test)]
@@ -136,7 +79,7 @@ mod tests {
         let scene = BoardScene::new(7, 1).unwrap();
         assert_eq!(scene.pose(3), BoardScene::new(7, 1).unwrap().pose(3));
         assert_ne!(scene.pose(3), BoardScene::new(8, 1).unwrap().pose(3));
-        let k = &scene.intrinsics;
+        let k = scene.intrinsics();
         let (mut max_tilt_x, mut max_tilt_y) = (0.0f64, 0.0f64);
         for i in 0..crate::bench::drivers::BOARD_POSES {
             let pose = scene.pose(i);

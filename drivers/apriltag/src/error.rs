@@ -62,6 +62,9 @@ pub enum AprilTagError {
     },
     /// A frame the tracker cannot read: its samples disagree with its size, or its size
     /// with the camera's calibration.
+    /// The twin could not render a board image (feature `twin`).
+    #[error("twin board image: {reason}")]
+    TwinRender { reason: String },
     #[error("frame: {reason}")]
     InvalidFrame { reason: String },
     /// OpenCV refused or failed (`operation` is the OpenCV function).

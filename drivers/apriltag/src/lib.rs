@@ -9,6 +9,8 @@
 //!   [`tag_observations`] turns detections into those corners (pixel convention, the
 //!   detector's bias, `cornerSubPix`).
 //! - [`AprilTagTracker`] is the API's `FiducialTracker`: frame → grey → tags → pose.
+//! - `twin_board` (feature `twin`): the board printed as the twin's target texture, and
+//!   the camera the board-pose tests and figures see it with.
 //!
 //! libapriltag's own per-tag pose code is not used: Debian's library hides the `matd_*`
 //! symbols it needs, and the board pose is solved from many tags at once.
@@ -28,6 +30,8 @@ mod gray;
 mod image_u8;
 mod pose;
 mod tracker;
+#[cfg(feature = "twin")]
+pub mod twin_board;
 mod zarray;
 
 #[cfg(test)]

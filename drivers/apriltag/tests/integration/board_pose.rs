@@ -1,7 +1,7 @@
 //! The whole image path: a tilted board rendered by the twin (lens with distortion,
 //! box filter, PSF, sensor noise) → `AprilTagTracker` → a pose within the bench's bounds.
 
-use crate::board_image::{camera_from_board, pose_errors, twin_board_camera};
+use crate::board_image::{camera_from_board, frame, pose_errors, twin_board_camera};
 use crate::common::board_3x4;
 use vilcap_api::FiducialTracker;
 use vilcap_apriltag::{
@@ -14,7 +14,7 @@ fn a_tilted_twin_board_gives_its_pose_within_bounds() {
     let board = board_3x4();
     let cam = twin_board_camera(&board);
     let truth = camera_from_board(&board, [0.035, -0.025, 0.5], 32.0, -27.0, 20.0);
-    let frame = cam.frame(&truth, 11);
+    let frame = frame(&cam, &truth, 11);
     let mut tracker = AprilTagTracker::new("tracker", &board, &cam.intrinsics, &TrackerConfig::default()).unwrap();
     let est = tracker.estimate(&frame).unwrap().expect("a pose");
     let (rot_deg, t_mm) = pose_errors(&est.camera_from_board, &truth);
@@ -49,7 +49,7 @@ fn detector_corners_are_unbiased_on_twin_images() {
     let views = [(0.0, 0.0, 0.0, 0.0), (35.0, -30.0, 15.0, 0.06), (-38.0, 25.0, -70.0, -0.07), (20.0, 38.0, 160.0, 0.02)];
     for (k, (tx, ty, roll, dx)) in views.into_iter().enumerate() {
         let truth = camera_from_board(&board, [dx, 0.02, 0.5], tx, ty, roll);
-        let gray = frame_to_gray(&cam.frame(&truth, k as u64)).unwrap();
+        let gray = frame_to_gray(&frame(&cam, &truth, k as u64)).unwrap();
         let found = detector.detect(&gray).unwrap();
         assert_eq!(found.len(), 12);
         for ((_, method), s) in methods.iter().zip(&mut stats) {

@@ -1,7 +1,7 @@
 //! Frames to grey: a linear map from the pedestal to the image's white, per colour site;
 //! malformed frames and frames of another size than the calibration are refused.
 
-use crate::board_image::intrinsics;
+use vilcap_apriltag::twin_board::pose_camera_intrinsics as intrinsics;
 use crate::common::board_3x4;
 use vilcap_api::{ClockTime, DeviceError, FiducialTracker, Frame, FrameMeta, PixelFormat};
 use vilcap_apriltag::{frame_to_gray, AprilTagError, AprilTagTracker, TrackerConfig};
