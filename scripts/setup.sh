@@ -9,9 +9,12 @@ cd "$(dirname "$0")/.."
 # headless projector renders on Mesa's software Vulkan (lavapipe); the SLF figures
 # light the twin's object with a CC0 probe from blender-data (courtyard.exr); GigE
 # Vision cameras go through Debian's libaravis (whose .pc needs libusb) and are tested
-# against its fake camera (aravis-tools); board poses use Debian's OpenCV.
+# against its fake camera (aravis-tools); board poses use Debian's OpenCV; the
+# fullscreen projector window is tested under Xvfb (winit loads the X11 libraries at run
+# time).
 packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1 blender-data
-  libaravis-dev libusb-1.0-0-dev aravis-tools aravis-tools-cli libopencv-dev)
+  libaravis-dev libusb-1.0-0-dev aravis-tools aravis-tools-cli libopencv-dev
+  xvfb x11-xkb-utils xfonts-base libx11-6 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libxkbcommon-x11-0)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

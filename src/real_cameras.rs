@@ -14,6 +14,19 @@ pub fn aravis(spec: &CameraSpec, clock: &Arc<dyn Clock>) -> Box<dyn Camera> {
     Box::new(vilcap_aravis::AravisCamera::new(config, clock.clone()))
 }
 
+/// A V4L2 camera at the device node `address` (e.g. `/dev/video0`). The rig file states
+/// no dB per gain unit for V4L2 devices, so gain stays where the device has it (0 dB is
+/// accepted, any other gain refused by the driver, naming why).
+pub fn v4l(spec: &CameraSpec, clock: &Arc<dyn Clock>) -> Result<Box<dyn Camera>, DeviceError> {
+    let device = spec.address.as_ref().map(PathBuf::from).ok_or_else(|| DeviceError::Unsupported {
+        device: spec.name.clone(),
+        what: "a V4L2 camera needs `address`: its device node, e.g. /dev/video0".into(),
+    })?;
+    let mut config = vilcap_v4l::V4lConfig::new(spec.name.clone(), device);
+    config.pedestal_counts = spec.pedestal_counts;
+    Ok(Box::new(vilcap_v4l::V4lCamera::new(config, clock.clone())))
+}
+
 /// The format a rig's camera names, by its interface name (`mono16`, `bayer-rggb16`…).
 fn pixel_format(spec: &CameraSpec) -> Result<PixelFormat, DeviceError> {
     const ALL: [PixelFormat; 4] = [PixelFormat::Mono8, PixelFormat::Mono16, PixelFormat::BayerRggb16, PixelFormat::Rgb16];
@@ -92,13 +105,27 @@ mod tests {
     }
 
     #[test]
-    fn an_aravis_camera_builds_without_opening_and_v4l2_is_refused() {
+    fn aravis_and_v4l2_cameras_build_without_opening_and_a_v4l2_camera_needs_its_node() {
         let mut rig = sim_rig();
         rig.cameras[0].driver = CameraDriver::Aravis;
         rig.cameras[0].address = Some("127.0.0.1".into());
         assert!(build(&rig).is_ok());
         rig.cameras[0].driver = CameraDriver::V4l;
-        let e = build(&rig).err().expect("no V4L2 driver").to_string();
-        assert!(e.contains("V4L2"), "{e}");
+        rig.cameras[0].address = Some("/dev/video-none".into());
+        let devices = build(&rig).expect("a V4L2 camera builds without opening its node");
+        assert!(!devices.cameras[0].is_streaming());
+        rig.cameras[0].address = None;
+        let e = build(&rig).err().expect("no device node").to_string();
+        assert!(e.contains("address") && e.contains("V4L2") && e.contains(&rig.cameras[0].name), "{e}");
+    }
+
+    /// The window opens nothing until the engine configures it, so a rig naming it builds
+    /// on a machine without a display; the window's own tests run it under Xvfb.
+    #[test]
+    fn a_rig_with_the_fullscreen_window_builds_without_opening_it() {
+        let mut rig = sim_rig();
+        rig.projector.driver = vilcap_scene::rig::ProjectorDriver::Window;
+        let devices = build(&rig).expect("the window projector builds");
+        assert!(devices.projector.is_blank());
     }
 }

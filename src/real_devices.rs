@@ -1,8 +1,8 @@
 //! The devices a rig file names, built from their drivers for a real capture: serial
-//! pan/tilt units behind a wire log, the headless projector, GigE Vision and still
-//! cameras (`real_cameras.rs`). The projector window and V4L2 cameras arrive with their
-//! issue; until then a capture may pair real devices with the plain simulators for the
-//! rest (which then see a still object).
+//! pan/tilt units behind a wire log, the headless projector or the fullscreen window on a
+//! chosen monitor, GigE Vision, V4L2 and still cameras (`real_cameras.rs`). A capture may
+//! pair real devices with the plain simulators for the rest (which then see a still
+//! object).
 
 use std::sync::Arc;
 use vilcap_api::{Camera, Clock, DeviceError, Logged, PanTilt, PanTiltPosition, Projector, WireLog};
@@ -63,13 +63,21 @@ pub fn projector(rig: &RigFile, clock: &Arc<dyn Clock>) -> Result<Option<Box<dyn
             vilcap_projector::HeadlessConfig::new("projector", pr.width_px, pr.height_px).with_refresh_hz(pr.refresh_hz),
             clock.clone(),
         ))),
-        ProjectorDriver::Window => {
-            return Err(DeviceError::Unsupported {
-                device: "projector".into(),
-                what: "the fullscreen window output is not in this build yet (use `headless` or `sim`)".into(),
-            })
-        }
+        ProjectorDriver::Window => Some(Box::new(vilcap_projector::WindowProjector::new(
+            vilcap_projector::WindowConfig::new("projector", monitor_choice(pr.monitor.as_deref())).with_refresh_hz(pr.refresh_hz),
+            clock.clone(),
+        ))),
     })
+}
+
+/// The rig's `monitor`: an index into the X server's monitors (`"1"`), or a monitor's
+/// name (`"HDMI-1"`); none is the first monitor. The window takes the monitor's size; a
+/// pattern of another size is refused when shown.
+fn monitor_choice(monitor: Option<&str>) -> vilcap_projector::MonitorChoice {
+    match monitor {
+        None => vilcap_projector::MonitorChoice::Index(0),
+        Some(m) => m.trim().parse().map_or_else(|_| vilcap_projector::MonitorChoice::Name(m.to_string()), vilcap_projector::MonitorChoice::Index),
+    }
 }
 
 pub fn build(rig: &RigFile, seed: u64, initial: PanTiltPosition, clock: Arc<dyn Clock>, wire: WireLog) -> Result<RealDevices, DeviceError> {
@@ -82,13 +90,22 @@ pub fn build(rig: &RigFile, seed: u64, initial: PanTiltPosition, clock: Arc<dyn 
             CameraDriver::Sim => cameras.push(sim_camera),
             CameraDriver::Aravis => cameras.push(crate::real_cameras::aravis(spec, &clock)),
             CameraDriver::Still => cameras.push(crate::real_cameras::still_folder(spec, &clock)?),
-            CameraDriver::V4l => {
-                return Err(DeviceError::Unsupported {
-                    device: spec.name.clone(),
-                    what: "no V4L2 camera driver in this build yet (use `aravis`, `still` or `sim`)".into(),
-                })
-            }
+            CameraDriver::V4l => cameras.push(crate::real_cameras::v4l(spec, &clock)?),
         }
     }
     Ok(RealDevices { pan_tilt, projector, cameras, sim: Some(sims.handles) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::monitor_choice;
+    use vilcap_projector::MonitorChoice;
+
+    #[test]
+    fn a_rigs_monitor_is_an_index_or_a_name_and_none_is_the_first() {
+        assert_eq!(monitor_choice(None), MonitorChoice::Index(0));
+        assert_eq!(monitor_choice(Some("1")), MonitorChoice::Index(1));
+        assert_eq!(monitor_choice(Some(" 2 ")), MonitorChoice::Index(2));
+        assert_eq!(monitor_choice(Some("HDMI-1")), MonitorChoice::Name("HDMI-1".into()));
+    }
 }

@@ -30,6 +30,19 @@ pub enum ProjectorError {
     /// The device was lost, or the read-back buffer could not be mapped.
     #[error("GPU link: {0}")]
     Link(String),
+    /// The X display (winit's event loop) could not be opened or has gone away.
+    #[error("X display: {0}")]
+    Display(String),
+    /// The configured monitor does not exist; names every monitor that does.
+    #[error("no monitor {wanted} (field `monitor`); monitors: [{seen}]")]
+    NoMonitor { wanted: String, seen: String },
+    /// The window surface offers no linear 8-bit format: an sRGB one would re-encode
+    /// drive values on scan-out, so it is refused rather than used.
+    #[error("the window surface offers no Bgra8Unorm or Rgba8Unorm format (only {offered}); an sRGB format would re-encode drive values")]
+    SurfaceFormat { offered: String },
+    /// Creating, configuring or acquiring from the window or its surface failed.
+    #[error("window {operation}: {message}")]
+    Window { operation: String, message: String },
 }
 
 impl ProjectorError {
@@ -39,7 +52,13 @@ impl ProjectorError {
         let device = device.to_string();
         match self {
             e @ ProjectorError::NoAdapter { .. } => DeviceError::Unsupported { device, what: e.to_string() },
-            e @ (ProjectorError::RequestDevice { .. } | ProjectorError::Link(_)) => {
+            e @ (ProjectorError::NoMonitor { .. } | ProjectorError::SurfaceFormat { .. }) => {
+                DeviceError::Unsupported { device, what: e.to_string() }
+            }
+            e @ (ProjectorError::RequestDevice { .. }
+            | ProjectorError::Link(_)
+            | ProjectorError::Display(_)
+            | ProjectorError::Window { .. }) => {
                 DeviceError::Transport { device, message: e.to_string() }
             }
             ProjectorError::Size { quantity, requested, min, max } => DeviceError::Limit { device, quantity, requested, min, max },

@@ -10,6 +10,7 @@ pub struct GpuContext {
     // The instance must outlive the adapter and device it made.
     _instance: wgpu::Instance,
     pub adapter_info: wgpu::AdapterInfo,
+    pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     /// Errors that escaped every scope (e.g. from a caller using the shared device on
@@ -22,7 +23,22 @@ impl GpuContext {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = config.effective_backends();
         let instance = wgpu::Instance::new(desc);
-        let adapter = pick_adapter(&instance, config)?;
+        let adapter = pick_adapter(&instance, config.adapter, config.effective_backends(), None)?;
+        GpuContext::on_adapter(instance, adapter)
+    }
+
+    /// Open a device on `instance` whose adapter can present to `surface`.
+    pub fn open_for_surface(
+        instance: wgpu::Instance,
+        choice: AdapterChoice,
+        backends: wgpu::Backends,
+        surface: &wgpu::Surface<'_>,
+    ) -> Result<GpuContext, ProjectorError> {
+        let adapter = pick_adapter(&instance, choice, backends, Some(surface))?;
+        GpuContext::on_adapter(instance, adapter)
+    }
+
+    fn on_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<GpuContext, ProjectorError> {
         let adapter_info = adapter.get_info();
         let device_desc = wgpu::DeviceDescriptor {
             label: Some("vilcap-projector"),
@@ -39,7 +55,7 @@ impl GpuContext {
             let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
             slot.get_or_insert_with(|| e.to_string());
         }));
-        Ok(GpuContext { _instance: instance, adapter_info, device, queue, uncaptured })
+        Ok(GpuContext { _instance: instance, adapter_info, adapter, device, queue, uncaptured })
     }
 
     pub fn max_texture_side(&self) -> u32 {
@@ -90,9 +106,15 @@ fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-fn pick_adapter(instance: &wgpu::Instance, config: &HeadlessConfig) -> Result<wgpu::Adapter, ProjectorError> {
-    let backends = config.effective_backends();
+fn pick_adapter(
+    instance: &wgpu::Instance,
+    choice: AdapterChoice,
+    backends: wgpu::Backends,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Result<wgpu::Adapter, ProjectorError> {
     let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+    let presents = |a: &wgpu::Adapter| surface.is_none_or(|s| a.is_surface_supported(s));
+    let to_surface = if surface.is_some() { " that presents to the window" } else { "" };
     let seen = adapters
         .iter()
         .map(|a| {
@@ -101,12 +123,15 @@ fn pick_adapter(instance: &wgpu::Instance, config: &HeadlessConfig) -> Result<wg
         })
         .collect::<Vec<_>>()
         .join(", ");
-    match config.adapter {
+    match choice {
         AdapterChoice::Software => adapters
             .into_iter()
-            .find(|a| a.get_info().device_type == wgpu::DeviceType::Cpu)
-            .ok_or(ProjectorError::NoAdapter { wanted: format!("a CPU adapter on {backends:?}"), seen }),
-        AdapterChoice::Default => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-            .map_err(|e| ProjectorError::NoAdapter { wanted: format!("any adapter on {backends:?}: {e}"), seen }),
+            .find(|a| a.get_info().device_type == wgpu::DeviceType::Cpu && presents(a))
+            .ok_or(ProjectorError::NoAdapter { wanted: format!("a CPU adapter{to_surface} on {backends:?}"), seen }),
+        AdapterChoice::Default => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            compatible_surface: surface,
+            ..Default::default()
+        }))
+        .map_err(|e| ProjectorError::NoAdapter { wanted: format!("any adapter{to_surface} on {backends:?}: {e}"), seen }),
     }
 }

@@ -125,7 +125,7 @@ impl HeadlessProjector {
             let (texture, upload) = match source {
                 Source::Black => (None, None),
                 Source::Frame(frame) => {
-                    let texture = upload_target(out, frame, size)?;
+                    let texture = upload_target(&out.pixels, &out.uniform, frame, size)?;
                     (Some(texture), Some((texture, quantize::rgba8(&frame.content))))
                 }
                 Source::Texture(texture) => {
@@ -157,7 +157,12 @@ impl HeadlessProjector {
 }
 
 /// Check a frame against the output and pick the upload texture that fits its content.
-fn upload_target<'a>(out: &'a Output, frame: &ProjectorFrame, size: (u32, u32)) -> Result<&'a wgpu::Texture, ProjectorError> {
+pub(crate) fn upload_target<'a>(
+    pixels: &'a wgpu::Texture,
+    uniform: &'a wgpu::Texture,
+    frame: &ProjectorFrame,
+    size: (u32, u32),
+) -> Result<&'a wgpu::Texture, ProjectorError> {
     if (frame.width, frame.height) != size {
         return Err(ProjectorError::BadSource(format!(
             "frame of {}x{} on a {}x{} projector",
@@ -165,7 +170,7 @@ fn upload_target<'a>(out: &'a Output, frame: &ProjectorFrame, size: (u32, u32)) 
         )));
     }
     match &frame.content {
-        FrameContent::Uniform(_) => Ok(&out.uniform),
+        FrameContent::Uniform(_) => Ok(uniform),
         FrameContent::Pixels(p) => {
             let expected = size.0 as usize * size.1 as usize * 3;
             if p.len() != expected {
@@ -177,13 +182,13 @@ fn upload_target<'a>(out: &'a Output, frame: &ProjectorFrame, size: (u32, u32)) 
                     size.1
                 )));
             }
-            Ok(&out.pixels)
+            Ok(pixels)
         }
     }
 }
 
 /// Write tightly packed RGBA8 texels covering the whole texture.
-fn write_texels(queue: &wgpu::Queue, texture: &wgpu::Texture, texels: &[u8]) {
+pub(crate) fn write_texels(queue: &wgpu::Queue, texture: &wgpu::Texture, texels: &[u8]) {
     let extent = texture.size();
     queue.write_texture(
         texture.as_image_copy(),
@@ -193,7 +198,7 @@ fn write_texels(queue: &wgpu::Queue, texture: &wgpu::Texture, texels: &[u8]) {
     );
 }
 
-fn upload_texture(device: &wgpu::Device, label: &str, width: u32, height: u32) -> wgpu::Texture {
+pub(crate) fn upload_texture(device: &wgpu::Device, label: &str, width: u32, height: u32) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },

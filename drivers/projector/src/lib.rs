@@ -1,5 +1,5 @@
-//! Projector outputs over wgpu: headless (offscreen texture, read back) and, later, the
-//! fullscreen window.
+//! Projector outputs over wgpu: headless (offscreen texture, read back) and the
+//! fullscreen window on a monitor ([`window`], X11).
 //!
 //! Drive values reach the output unchanged: quantised once to round(v·255)
 //! ([`quantize`]), rendered by `shaders/present.wgsl` with integer texel loads into a
@@ -15,8 +15,10 @@ pub mod pipeline;
 pub mod quantize;
 mod runtime_dir;
 mod target;
+pub mod window;
 
 pub use config::{AdapterChoice, HeadlessConfig};
 pub use runtime_dir::ensure_runtime_dir;
 pub use error::ProjectorError;
 pub use headless::{HeadlessProjector, Readback};
+pub use window::{MonitorChoice, MonitorInfo, WindowConfig, WindowProjector};

@@ -10,12 +10,32 @@ pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const SHADER: &str = include_str!("../../../shaders/present.wgsl");
 
 pub struct PresentPipeline {
+    format: wgpu::TextureFormat,
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
 }
 
 impl PresentPipeline {
     pub fn new(device: &wgpu::Device) -> PresentPipeline {
+        PresentPipeline::with_format(device, OUTPUT_FORMAT)
+    }
+
+    /// The same pipeline rendering into another linear 8-bit target, e.g. a window
+    /// surface's `Bgra8Unorm` (the store swizzles; the values are unchanged). Refused
+    /// with a typed error for an sRGB format, which would re-encode drive values.
+    pub fn for_surface(device: &wgpu::Device, format: wgpu::TextureFormat) -> Result<PresentPipeline, ProjectorError> {
+        if format.is_srgb() {
+            return Err(ProjectorError::BadSource(format!("{format:?} is an sRGB format: it would re-encode drive values on store")));
+        }
+        Ok(PresentPipeline::with_format(device, format))
+    }
+
+    /// The format this pipeline renders into.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    fn with_format(device: &wgpu::Device, format: wgpu::TextureFormat) -> PresentPipeline {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("present.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -58,7 +78,7 @@ impl PresentPipeline {
                 compilation_options: Default::default(),
                 // No blending: the output is exactly what the shader returns.
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: OUTPUT_FORMAT,
+                    format,
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
@@ -66,7 +86,7 @@ impl PresentPipeline {
             multiview_mask: None,
             cache: None,
         });
-        PresentPipeline { layout, pipeline }
+        PresentPipeline { format, layout, pipeline }
     }
 
     /// Check a source texture before binding it, so a caller's mistake is a typed

@@ -1,4 +1,4 @@
-//! GPU tests of the headless projector: one binary, run one at a time (each lavapipe
+//! GPU tests of the headless and window projectors: one binary, run one at a time (each lavapipe
 //! instance starts a thread per core). They need a GPU adapter; CI installs Mesa's
 //! lavapipe, and without one they fail with a message saying so.
 
@@ -9,3 +9,4 @@ mod compose;
 mod lifecycle;
 mod readback;
 mod texture;
+mod window;
