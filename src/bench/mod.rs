@@ -1,5 +1,7 @@
 //! `vilcap bench <area>`: every figure an issue names, measured when the command runs.
 
+pub mod calibration;
+pub mod calibration_views;
 pub mod drivers;
 pub mod drivers_board;
 pub mod engine;
@@ -20,10 +22,11 @@ pub enum Area {
     Slf,
     Illumination,
     Drivers,
+    Calibration,
 }
 
 impl Area {
-    pub const ALL: [Area; 5] = [Area::Engine, Area::Twin, Area::Slf, Area::Illumination, Area::Drivers];
+    pub const ALL: [Area; 6] = [Area::Engine, Area::Twin, Area::Slf, Area::Illumination, Area::Drivers, Area::Calibration];
     pub fn name(self) -> &'static str {
         match self {
             Area::Engine => "engine",
@@ -31,6 +34,7 @@ impl Area {
             Area::Slf => "slf",
             Area::Illumination => "illumination",
             Area::Drivers => "drivers",
+            Area::Calibration => "calibration",
         }
     }
 }
@@ -44,5 +48,6 @@ pub fn run_area(area: Area, accuracy: bool, timing: bool) -> Result<Vec<Figure>,
         Area::Slf => slf::figures(accuracy, timing),
         Area::Illumination => illumination::figures(accuracy, timing),
         Area::Drivers => drivers::figures(accuracy, timing),
+        Area::Calibration => calibration::figures(accuracy, timing),
     }
 }

@@ -161,6 +161,7 @@ pub enum BenchArea {
     Slf,
     Illumination,
     Drivers,
+    Calibration,
 }
 
 #[derive(Debug, Args)]

@@ -15,6 +15,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode> {
         BenchArea::Slf => vec![Area::Slf],
         BenchArea::Illumination => vec![Area::Illumination],
         BenchArea::Drivers => vec![Area::Drivers],
+        BenchArea::Calibration => vec![Area::Calibration],
     };
     let (accuracy, timing) = match (args.accuracy, args.timing) {
         (false, false) => (true, true),

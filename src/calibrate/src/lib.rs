@@ -1,0 +1,35 @@
+//! The calibration suite: measure, from the rig's own captures, the numbers the capture
+//! pipeline otherwise has to be told (`vilcap_scene::calibration`). Each calibration is a
+//! library function over plain measurements (corners, pair statistics), so the same code
+//! runs on a real camera's frames and on the twin's, where the answer is known and the
+//! bench (`vilcap bench calibration`) judges it.
+//!
+//! - [`calibrate_intrinsics`]: camera matrix and plumb-bob distortion from AprilTag board
+//!   views (OpenCV `calibrateCamera`), with per-view residuals and the image area the
+//!   corners covered ([`CoveredArea`]) — a lens model is only known where it was seen.
+//! - [`projection_error`]: how far an estimated model projects the true rays, over an
+//!   area (the twin's figure of merit, needing the truth), as it stands or
+//!   [up to a rotation](projection_error_up_to_rotation) of the camera frame.
+//! - [`undistort_px`]: a pixel's normalised ray through a model (Gauss–Newton on
+//!   `CameraIntrinsics::project`, the one forward model).
+//! - [`photon_transfer`]: conversion gain K (electrons per count) and read noise from
+//!   pairs of flat fields (EMVA 1288's photon-transfer method), [`pair_stats`] reducing
+//!   each pair.
+
+mod coverage;
+mod cv;
+mod error;
+mod intrinsics;
+mod photon;
+mod projection;
+mod undistort;
+
+pub use coverage::CoveredArea;
+pub use error::CalibrateError;
+pub use intrinsics::{calibrate_intrinsics, ImageSize, IntrinsicsFit, IntrinsicsStdDev, LensModel, MIN_CORNERS_PER_VIEW, MIN_VIEWS};
+pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
+pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
+pub use undistort::{undistort_px, UNDISTORT_TOLERANCE_PX};
+
+#[cfg(test)]
+mod tests;

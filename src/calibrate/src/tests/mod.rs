@@ -1,0 +1,2 @@
+mod intrinsics;
+mod photon;
