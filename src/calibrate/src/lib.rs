@@ -10,8 +10,6 @@
 //! - [`projection_error`]: how far an estimated model projects the true rays, over an
 //!   area (the twin's figure of merit, needing the truth), as it stands or
 //!   [up to a rotation](projection_error_up_to_rotation) of the camera frame.
-//! - [`undistort_px`]: a pixel's normalised ray through a model (Gauss–Newton on
-//!   `CameraIntrinsics::project`, the one forward model).
 //! - [`photon_transfer`]: conversion gain K (electrons per count) and read noise from
 //!   pairs of flat fields (EMVA 1288's photon-transfer method), [`pair_stats`] reducing
 //!   each pair.
@@ -22,14 +20,12 @@ mod error;
 mod intrinsics;
 mod photon;
 mod projection;
-mod undistort;
 
 pub use coverage::CoveredArea;
 pub use error::CalibrateError;
 pub use intrinsics::{calibrate_intrinsics, ImageSize, IntrinsicsFit, IntrinsicsStdDev, LensModel, MIN_CORNERS_PER_VIEW, MIN_VIEWS};
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
-pub use undistort::{undistort_px, UNDISTORT_TOLERANCE_PX};
 
 #[cfg(test)]
 mod tests;

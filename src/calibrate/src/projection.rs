@@ -15,7 +15,6 @@
 
 use crate::coverage::CoveredArea;
 use crate::error::CalibrateError;
-use crate::undistort::undistort_px;
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use vilcap_scene::calibration::CameraIntrinsics;
 
@@ -46,8 +45,10 @@ fn true_rays(truth: &CameraIntrinsics, estimate: &CameraIntrinsics, area: &Cover
         let mut x = (x0 / step_px).ceil() * step_px;
         while x <= x1 {
             if area.contains([x, y]) {
-                let n = undistort_px(truth, [x, y])?;
-                rays.push(([x, y], Vector3::new(n.x, n.y, 1.0)));
+                let n = truth
+                    .undistort([x, y], None)
+                    .map_err(|e| CalibrateError::Unphysical { quantity: "undistorted pixel", reason: e.to_string() })?;
+                rays.push(([x, y], Vector3::new(n[0], n[1], 1.0)));
             }
             x += step_px;
         }
@@ -129,7 +130,22 @@ pub fn projection_error_up_to_rotation(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::undistort::tests::lens;
+    use vilcap_scene::calibration::{DistortionModel, Pose, INTRINSICS_FORMAT_VERSION};
+
+    fn lens() -> CameraIntrinsics {
+        CameraIntrinsics {
+            format_version: INTRINSICS_FORMAT_VERSION,
+            image_width_px: 1024,
+            image_height_px: 768,
+            fx_px: 1100.0,
+            fy_px: 1098.0,
+            cx_px: 514.2,
+            cy_px: 381.9,
+            distortion_model: DistortionModel::PlumbBob,
+            distortion_coefficients: vec![-0.12, 0.09, 3e-4, -2e-4, -0.02],
+            camera_from_world: Pose::IDENTITY,
+        }
+    }
 
     #[test]
     fn a_model_against_itself_is_exact_and_a_shifted_one_is_off_by_the_shift() {

@@ -32,6 +32,7 @@ mod response;
 mod screen;
 mod set;
 mod sidecar;
+mod undistort;
 
 #[cfg(test)]
 mod tests;
@@ -54,3 +55,4 @@ pub use response::{CameraResponse, ResponseModel, RESPONSE_FORMAT_VERSION};
 pub use screen::{Fold, ScreenGeometry, ScreenPlane, SCREEN_FORMAT_VERSION, SCREEN_MAP_CHANNELS};
 pub use set::{CalibrationSet, CameraCalibration, SetSource, CALIBRATION_FORMAT_VERSION, LEGACY_FORMAT_VERSION};
 pub use sidecar::{MapImage, SidecarMap};
+pub use undistort::{UndistortError, UNDISTORT_TOLERANCE_PX};
