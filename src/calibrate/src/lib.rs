@@ -13,17 +13,22 @@
 //! - [`photon_transfer`]: conversion gain K (electrons per count) and read noise from
 //!   pairs of flat fields (EMVA 1288's photon-transfer method), [`pair_stats`] reducing
 //!   each pair.
+//! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
+//!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
+//!   YAML, accepting only the keys those tools write.
 
 mod coverage;
 mod cv;
 mod error;
 mod intrinsics;
+mod intrinsics_yaml;
 mod photon;
 mod projection;
 
 pub use coverage::CoveredArea;
 pub use error::CalibrateError;
 pub use intrinsics::{calibrate_intrinsics, ImageSize, IntrinsicsFit, IntrinsicsStdDev, LensModel, MIN_CORNERS_PER_VIEW, MIN_VIEWS};
+pub use intrinsics_yaml::{read_opencv_yaml, read_ros_yaml, write_opencv_yaml, write_ros_yaml, OPENCV_CALIBRATION_KEYS};
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
 

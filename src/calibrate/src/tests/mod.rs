@@ -1,2 +1,3 @@
 mod intrinsics;
+mod intrinsics_yaml;
 mod photon;
