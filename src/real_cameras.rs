@@ -29,14 +29,13 @@ pub fn v4l(spec: &CameraSpec, clock: &Arc<dyn Clock>) -> Result<Box<dyn Camera>,
 
 /// The format a rig's camera names, by its interface name (`mono16`, `bayer-rggb16`…).
 fn pixel_format(spec: &CameraSpec) -> Result<PixelFormat, DeviceError> {
-    const ALL: [PixelFormat; 4] = [PixelFormat::Mono8, PixelFormat::Mono16, PixelFormat::BayerRggb16, PixelFormat::Rgb16];
     let name = spec.pixel_formats.first().ok_or_else(|| DeviceError::Unsupported {
         device: spec.name.clone(),
         what: "a still camera needs `pixel_formats` to name the format its files decode to".into(),
     })?;
-    ALL.into_iter().find(|f| f.name() == name).ok_or_else(|| DeviceError::Unsupported {
+    PixelFormat::from_name(name).ok_or_else(|| DeviceError::Unsupported {
         device: spec.name.clone(),
-        what: format!("pixel format {name:?} is none of {}", ALL.map(|f| f.name()).join(", ")),
+        what: format!("pixel format {name:?} is none of {}", PixelFormat::ALL.map(|f| f.name()).join(", ")),
     })
 }
 

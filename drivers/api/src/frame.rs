@@ -14,6 +14,12 @@ pub enum PixelFormat {
 }
 
 impl PixelFormat {
+    pub const ALL: [PixelFormat; 4] = [PixelFormat::Mono8, PixelFormat::Mono16, PixelFormat::BayerRggb16, PixelFormat::Rgb16];
+
+    /// The format a rig file or a sequence names by its interface name ([`Self::name`]).
+    pub fn from_name(name: &str) -> Option<PixelFormat> {
+        PixelFormat::ALL.into_iter().find(|f| f.name() == name)
+    }
     pub fn channels(self) -> usize {
         match self {
             PixelFormat::Mono8 | PixelFormat::Mono16 | PixelFormat::BayerRggb16 => 1,

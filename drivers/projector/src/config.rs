@@ -11,6 +11,17 @@ pub enum AdapterChoice {
     Software,
 }
 
+/// The backends an output searches for `backends`: left at `all()`, `WGPU_BACKEND` picks
+/// them (as wgpu documents); a set chosen in code is kept, so code that names a backend
+/// gets it.
+pub fn effective_backends(backends: wgpu::Backends) -> wgpu::Backends {
+    if backends == wgpu::Backends::all() {
+        backends.with_env()
+    } else {
+        backends
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeadlessConfig {
     /// Device name in errors and `DeviceInfo`.
@@ -43,11 +54,7 @@ impl HeadlessConfig {
 
     /// The backends actually searched (see [`Self::backends`]).
     pub fn effective_backends(&self) -> wgpu::Backends {
-        if self.backends == wgpu::Backends::all() {
-            self.backends.with_env()
-        } else {
-            self.backends
-        }
+        effective_backends(self.backends)
     }
 
     pub fn with_adapter(mut self, adapter: AdapterChoice) -> Self {

@@ -57,11 +57,7 @@ impl WindowConfig {
 
     /// The backends actually searched (see [`Self::backends`]).
     pub fn effective_backends(&self) -> wgpu::Backends {
-        if self.backends == wgpu::Backends::all() {
-            self.backends.with_env()
-        } else {
-            self.backends
-        }
+        crate::config::effective_backends(self.backends)
     }
 
     pub fn with_display(mut self, display: &str) -> Self {
