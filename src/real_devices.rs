@@ -57,14 +57,16 @@ pub fn pan_tilt(rig: &RigFile, clock: &Arc<dyn Clock>, wire: &WireLog) -> Result
 /// The projector the rig names; `None` for the plain simulator.
 pub fn projector(rig: &RigFile, clock: &Arc<dyn Clock>) -> Result<Option<Box<dyn Projector>>, DeviceError> {
     let pr = &rig.projector;
+    // `RigFile::parse` checked the layout against the projector.
+    let code = rig.sync.as_ref().and_then(|s| s.layout((pr.width_px, pr.height_px)).ok());
     Ok(match pr.driver {
         ProjectorDriver::Sim => None,
         ProjectorDriver::Headless => Some(Box::new(vilcap_projector::HeadlessProjector::new(
-            vilcap_projector::HeadlessConfig::new("projector", pr.width_px, pr.height_px).with_refresh_hz(pr.refresh_hz),
+            vilcap_projector::HeadlessConfig::new("projector", pr.width_px, pr.height_px).with_refresh_hz(pr.refresh_hz).with_frame_code(code),
             clock.clone(),
         ))),
         ProjectorDriver::Window => Some(Box::new(vilcap_projector::WindowProjector::new(
-            vilcap_projector::WindowConfig::new("projector", monitor_choice(pr.monitor.as_deref())).with_refresh_hz(pr.refresh_hz),
+            vilcap_projector::WindowConfig::new("projector", monitor_choice(pr.monitor.as_deref())).with_refresh_hz(pr.refresh_hz).with_frame_code(code),
             clock.clone(),
         ))),
     })

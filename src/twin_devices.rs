@@ -69,7 +69,12 @@ pub fn build_twin_rig(
         twin_handles.push(camera.handle());
         cameras.push(Box::new(camera));
     }
-    let handles = SimHandles { pan_tilt: plain.handles.pan_tilt, projector: plain.handles.projector, cameras: camera_handles };
+    let handles = SimHandles {
+        pan_tilt: plain.handles.pan_tilt,
+        projector: plain.handles.projector,
+        cameras: camera_handles,
+        projector_faults: Some(Arc::new(projector_handle.clone())),
+    };
     Ok((
         SimDevices { pan_tilt: plain.pan_tilt, projector: Box::new(projector), cameras, handles },
         TwinHandles { projector: projector_handle, cameras: twin_handles },

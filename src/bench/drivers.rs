@@ -7,6 +7,9 @@
 //! its black squares) in the camera frame; the board origin (a corner of tag 0) would
 //! add the rotation error times a 0.12 m lever. A pose the tracker does not find counts
 //! in `board_pose_missed_poses`, not in the errors.
+//!
+//! `frame_code_effect_over_noise` (`drivers_code`): what the frame code's light changes
+//! in the twin camera's image outside the witness card, over the pixel's noise.
 
 use crate::bench::drivers_board::BoardScene;
 use crate::bench::figure::{Bound, Figure, Kind};
@@ -79,6 +82,8 @@ pub fn figures(accuracy: bool, _timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("board_pose_translation_max_mm", c.translation_max_mm, "mm", Bound::Reported, Kind::Accuracy));
         out.push(Figure::new("board_pose_missed_poses", c.missed as f64, "poses", Bound::AtMost(0.0), Kind::Accuracy));
         out.push(Figure::new("board_pose_residual_rms_px", c.residual_rms_px, "px", Bound::Reported, Kind::Accuracy));
+        let code = crate::bench::drivers_code::frame_code_effect()?;
+        out.push(Figure::new("frame_code_effect_over_noise", code.effect_over_noise_sigma, "sigma", Bound::AtMost(0.2), Kind::Accuracy));
     }
     Ok(out)
 }

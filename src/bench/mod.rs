@@ -4,6 +4,7 @@ pub mod calibration;
 pub mod calibration_views;
 pub mod drivers;
 pub mod drivers_board;
+pub mod drivers_code;
 pub mod engine;
 pub mod figure;
 pub mod illumination;

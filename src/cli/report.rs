@@ -26,6 +26,7 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     let mut problems = Vec::new();
     let mut interruptions_per_pose: BTreeMap<usize, f64> = BTreeMap::new();
     let mut planned = (0usize, 0usize, 0usize);
+    let mut latencies = Vec::new();
     for doc in docs {
         match doc {
             Document::Start(s) => planned = (s.planned_poses, s.planned_steps, s.planned_frames),
@@ -47,6 +48,10 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
                         row.mean_value = *mean_value;
                         row.clock_end_secs = e.timestamps.clock.secs_f64();
                     }
+                    EventData::RejectedFrame { camera, pattern, verdict, expected_code, seen_code, min_contrast, .. } => problems.push(format!(
+                        "pose {}: {camera}'s frame of pattern {pattern} rejected ({verdict}: code {seen_code} for {expected_code}, weakest bit {min_contrast:.2}), grabbed again",
+                        e.pose_index
+                    )),
                 }
             }
             Document::Checkpoint(c) => {
@@ -61,6 +66,13 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
                 problems.push(format!("{:?} at pose {:?}: {}", i.what, i.pose_index, i.reason))
             }
             Document::Stop(s) => problems.push(format!("session ended {:?}: {}", s.exit_status, s.reason)),
+            Document::Latency(l) => latencies.push(format!(
+                "projector latency through {}: {:.1} ms at most over {} trials (the plan allows {:.1} ms a show)",
+                l.camera,
+                l.max_secs * 1e3,
+                l.trials_secs.len(),
+                l.planned_secs * 1e3
+            )),
             Document::Choice(_) | Document::Descriptor(_) => {}
         }
     }
@@ -70,6 +82,9 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     }
     let frames: usize = rows.values().map(|r| r.frames).sum();
     println!("poses {}/{}, frames {}/{}, planned steps {}", rows.len(), planned.0, frames, planned.2, planned.1);
+    for l in &latencies {
+        println!("{l}");
+    }
     if journal.torn_tail || journal.committed_docs < journal.docs.len() {
         println!("WARNING: the journal has an uncommitted tail; run `vilcap recover` on it");
     }

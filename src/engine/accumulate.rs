@@ -128,6 +128,21 @@ impl PoseAccumulator {
         Ok(())
     }
 
+    /// Pixels that are not the scene (the frame code's witness card, whose cells change
+    /// from frame to frame): invalid, with no value and no variance. `rect` is in this
+    /// result's pixels; the part outside is ignored.
+    pub fn exclude(&mut self, rect: vilcap_api::PixelRect) {
+        let (x1, y1) = ((rect.x.saturating_add(rect.width)).min(self.width), (rect.y.saturating_add(rect.height)).min(self.height));
+        for y in rect.y.min(y1)..y1 {
+            for x in rect.x.min(x1)..x1 {
+                let i = (y * self.width + x) as usize;
+                self.sum[i] = 0.0;
+                self.variance[i] = 0.0;
+                self.valid[i] = 0;
+            }
+        }
+    }
+
     pub fn finish(self) -> PoseResult {
         // Partial sums per fixed chunk, added in chunk order.
         let mut valid_pixels = 0u64;

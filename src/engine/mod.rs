@@ -5,6 +5,8 @@ pub mod chooser;
 pub mod compose_hook;
 pub mod control;
 pub mod devices;
+pub mod frame_sync;
+pub mod latency;
 pub mod replay;
 pub mod session;
 pub mod state;

@@ -131,7 +131,7 @@ pub fn replay(run: &RunDir) -> Result<Replayed, ReplayError> {
                 p.last_exit = None;
             }
             Document::Stop(s) => p.last_exit = Some(s.exit_status),
-            Document::Interruption(_) | Document::Descriptor(_) => {}
+            Document::Interruption(_) | Document::Latency(_) | Document::Descriptor(_) => {}
         }
     }
     let started = plan.is_some();

@@ -130,10 +130,11 @@ fn a_pose_has_its_steps_in_order_with_frame_codes_counting_shows() {
         if (pan_rad - (pose.view.pan_rad - b)).abs() < 1e-12 && (tilt_rad - (pose.view.tilt_rad - b)).abs() < 1e-12));
     assert!(matches!(s[1], Step::Move { purpose: MovePurpose::Final, pan_rad, .. } if pan_rad == pose.view.pan_rad));
     assert_eq!(s[2], Step::Settle { secs: 0.25 });
-    assert_eq!(s[3], Step::ShowPattern { pattern: 0, frame_code: 3 << 16 });
+    // One camera, five patterns: pose 3's first show is the plan's 16th.
+    assert_eq!(s[3], Step::ShowPattern { pattern: 0, frame_code: 15 });
     assert_eq!(s[4], Step::Expose { camera: "cam0".into(), exposure_secs: 0.3, gain_db: 0.0 });
     assert_eq!(s[5], Step::Grab { camera: "cam0".into(), pattern: 0 });
-    assert_eq!(s[6], Step::ShowPattern { pattern: 1, frame_code: 3 << 16 | 1 });
+    assert_eq!(s[6], Step::ShowPattern { pattern: 1, frame_code: 16 });
     assert_eq!(s.last(), Some(&Step::Checkpoint));
     assert_eq!(s.len(), 19);
     // Moves use the sequence's 45 °/s and 90 °/s², in radians.

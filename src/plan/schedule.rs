@@ -25,10 +25,11 @@ pub fn expand_pose(plan_template: &PoseTemplate, patterns: &[Pattern], index: us
     steps.push(mv(approach, MovePurpose::Approach));
     steps.push(mv(view, MovePurpose::Final));
     steps.push(Step::Settle { secs: t.settle_secs });
+    let shows_per_pose = (t.cameras.len() * patterns.len()) as u64;
     let mut shown = 0u64;
     for camera in &t.cameras {
         for (p, pattern) in patterns.iter().enumerate() {
-            steps.push(Step::ShowPattern { pattern: p, frame_code: frame_code(index, shown) });
+            steps.push(Step::ShowPattern { pattern: p, frame_code: frame_code(index, shown, shows_per_pose) });
             shown += 1;
             steps.push(Step::Expose { camera: camera.clone(), exposure_secs: pattern.exposure_secs, gain_db: pattern.gain_db });
             steps.push(Step::Grab { camera: camera.clone(), pattern: p });
@@ -38,10 +39,13 @@ pub fn expand_pose(plan_template: &PoseTemplate, patterns: &[Pattern], index: us
     PlannedPose { index, view, start, steps }
 }
 
-/// The code a pattern frame carries so a grabbed frame can be matched to its step:
-/// pose index in the high bits, the pose's k-th `ShowPattern` in the low 16.
-pub fn frame_code(pose_index: usize, k: u64) -> u64 {
-    (pose_index as u64) << 16 | k
+/// The code a pattern frame carries so a grabbed frame can be matched to its step: the
+/// plan's running count of shows (every pose shows `shows_per_pose` patterns; `k` is the
+/// pose's k-th). Consecutive shows, across poses too, differ by one, so the low bits the
+/// projector shows (vilcap-api `frame_code`) always tell a frame from the one before it,
+/// and a resumed pose shows the same codes as the uninterrupted one.
+pub fn frame_code(pose_index: usize, k: u64, shows_per_pose: u64) -> u64 {
+    pose_index as u64 * shows_per_pose + k
 }
 
 pub fn steps_per_pose(template: &PoseTemplate, patterns: &[Pattern]) -> usize {

@@ -1,6 +1,7 @@
 //! The determinism check: what must be identical between an uninterrupted run and
 //! one that was interrupted and resumed. Per the contract in `documents.rs`, that is
-//! every committed document except interruptions and the stops of earlier sessions,
+//! every committed document except interruptions, latency measurements and the stops
+//! of earlier sessions,
 //! with timestamps and process identity removed.
 
 use super::documents::Document;
@@ -29,7 +30,7 @@ pub fn comparable_documents(docs: &[Document]) -> serde_json::Result<Vec<Value>>
     let mut out = Vec::with_capacity(docs.len());
     for (index, doc) in docs.iter().enumerate() {
         let keep = match doc {
-            Document::Interruption(_) => false,
+            Document::Interruption(_) | Document::Latency(_) => false,
             Document::Stop(_) => Some(index) == last_stop,
             _ => true,
         };

@@ -4,7 +4,8 @@
 //!
 //! Determinism contract: everything under `data` (and every other field not named
 //! `timestamps` or `wall_utc`) is the same in a resumed run as in an uninterrupted one.
-//! Timestamps, device counters and interruption documents are not.
+//! Timestamps, device counters, interruption documents and each session's latency
+//! measurement are not.
 
 use crate::plan::{Plan, View};
 use serde::{Deserialize, Serialize};
@@ -26,6 +27,8 @@ pub enum Document {
     Event(EventDoc),
     Checkpoint(CheckpointDoc),
     Interruption(InterruptionDoc),
+    /// The projector latency a session measured at bring-up (one per session).
+    Latency(LatencyDoc),
     Stop(StopDoc),
 }
 
@@ -115,6 +118,25 @@ pub enum EventData {
         samples_sha256: String,
         saturated_pixels: u64,
     },
+    /// A grabbed frame not used: its frame code was not its pattern's (late, another
+    /// code, or too weak to read), or it saturated (grabbed again at a shorter
+    /// exposure). Journaled, never averaged in.
+    RejectedFrame {
+        camera: String,
+        pattern: usize,
+        frame_code: u64,
+        /// The low bits the projector showed, and what the frame read.
+        expected_code: u32,
+        seen_code: u32,
+        min_contrast: f64,
+        /// `late`, `other`, `unclear` or `saturated`.
+        verdict: String,
+        exposure_start: ClockTime,
+        /// Relative to the run folder, when raw frames are kept.
+        file: Option<String>,
+        samples_sha256: String,
+        exposure_secs: f64,
+    },
     /// The pose's result `H` for one camera: written always.
     PoseResult {
         camera: String,
@@ -162,6 +184,19 @@ pub enum InterruptionKind {
     Abort,
     Halt,
     Recovered,
+}
+
+/// The projector's latency as a session measured it (engine/latency.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LatencyDoc {
+    pub camera: String,
+    pub exposure_secs: f64,
+    /// Per trial: submit → the first exposure that saw the frame code in full.
+    pub trials_secs: Vec<f64>,
+    pub max_secs: f64,
+    /// What the plan allows each show (the rig's `latency_frames` / `refresh_hz`).
+    pub planned_secs: f64,
+    pub wall_utc: String,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

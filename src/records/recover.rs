@@ -67,7 +67,7 @@ pub fn recover(run: &RunDir, storage: &dyn Storage) -> RecordsResult<RecoverRepo
 fn referenced_file(doc: &Document) -> Option<&str> {
     match doc {
         Document::Event(EventDoc { data, .. }) => match data {
-            EventData::Frame { file, .. } => file.as_deref(),
+            EventData::Frame { file, .. } | EventData::RejectedFrame { file, .. } => file.as_deref(),
             EventData::PoseResult { file, .. } => Some(file.as_str()),
         },
         _ => None,

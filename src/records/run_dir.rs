@@ -170,6 +170,12 @@ impl RunDir {
         format!("{FRAMES_DIR}/pose-{pose_index:04}/{camera}-p{pattern_index:02}.exr")
     }
 
+    /// A frame rejected by the sync check (the `attempt`-th grab of its step), beside
+    /// the accepted ones: `frames/pose-0003/cam0-p02-rejected-1.exr`.
+    pub fn rejected_frame_rel_path(&self, pose_index: usize, camera: &str, pattern_index: usize, attempt: u32) -> String {
+        format!("{FRAMES_DIR}/pose-{pose_index:04}/{camera}-p{pattern_index:02}-rejected-{attempt}.exr")
+    }
+
     /// `poses/pose-0003-cam0.exr`, relative to the run folder (as journaled).
     pub fn pose_result_rel_path(&self, pose_index: usize, camera: &str) -> String {
         format!("{POSES_DIR}/pose-{pose_index:04}-{camera}.exr")

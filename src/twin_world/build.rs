@@ -108,6 +108,8 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         black_enabled: lp.black_level,
         flare: Flare { enabled: lp.flare, fraction_rel: p.flare_fraction },
         body: body_box(&world_from_projector, p.body_box_min_m, p.body_box_max_m),
+        // The frame code's cells: `TwinRenderer::new` adds them with the card (code_light.rs).
+        intercepted: Vec::new(),
     };
 
     let mut cameras = Vec::with_capacity(rig.cameras.len());

@@ -53,6 +53,32 @@
 //! times `b_c(v) / b_c(1)`: exact in the model, equal to a direct render to within the
 //! renderer's own f32 rounding of a frame's light (≈ 2e-7 of the peak, tests.rs), and
 //! the same whichever frame came first (so resumed runs equal uninterrupted ones).
+//! With a frame code the flare term of `b` carries the cells' light (below); the
+//! full-white render has every cell lit, so `b(1)` stays the plain one.
+//!
+//! # The frame code's light (code_light.rs)
+//! With `[sync]`, the projector shows the frame code on cells a baffle catches before
+//! the screen, onto the witness card (`[world.witness]`). The twin renders both sides:
+//! - **Interception**: the cells, divided by the decimation (fractional where a cell's
+//!   edge cuts a coarse pixel), are the renderer's `ProjectorConfig::intercepted`: G is
+//!   0 on them (reduced on a partly covered coarse pixel), so their light never reaches
+//!   the screen or the object — the full-white render already lacks it.
+//! - **Flare**: the flare is a share of the mean light over all projector pixels, and
+//!   the cells carry their code's drive, not the pattern's content. A uniform frame's
+//!   factor is `b(v) = M g(v) + M leak + k_flare ((1 − Σ s_i) M g(v) + Σ s_i M g(d_i))`
+//!   (s_i: cell i's share of the pixels); a pixel frame's cells are set to their drive
+//!   at full resolution before the box filter. Manchester lights the same number of
+//!   equal cells for every code, so the flare is the same whichever code is shown.
+//!   Approximation: a coarse pixel that a cell's edge cuts (cells off the decimation's
+//!   grid) sends its uncovered share at the block's mean light, code included — the
+//!   same blur to the coarse pixel as any sharp pattern edge; the rigs' cells lie on
+//!   the 4 × 4 grid, where this never happens.
+//! - **Card**: after the object image, each of the camera's view cells (the whole
+//!   rectangle, hiding what is behind it) shows `card_radiance_rel · (M g(d) + M leak)`
+//!   per camera channel, `M` the projector's own `mixing_rel`, the leak where the black
+//!   switch is on, `d` the cell's drive for the frame's code — 0 for every cell when the
+//!   projector is blank or `RenderRequest::code_light` is off. Not blurred by the PSF
+//!   or lit by anything else (the reading trims each cell's edges anyway).
 //!
 //! # Units
 //! The twin's camera wants radiance in units where 1 is a white Lambertian object under
@@ -62,9 +88,11 @@
 //! under the full-white frame (mean over the camera channels, occlusion ignored).
 
 mod build;
+mod code_light;
 mod renderer;
 
 pub use build::{rig_world, TwinWorldError};
+pub use code_light::{code_light, CodeLight};
 pub use renderer::{TwinRenderOptions, TwinRenderer};
 
 use crate::twin_devices::TwinWorld;
@@ -75,6 +103,17 @@ use vilcap_scene::world::World;
 /// (with `options`; `threads` for its rows, 0 = every core) and the world's true
 /// pan/tilt kinematics and camera vignetting.
 pub fn twin_world(rig: &RigFile, world: &World, options: &TwinRenderOptions, threads: usize) -> Result<TwinWorld, String> {
+    let renderer = twin_renderer(rig, world, options, threads)?;
+    let optics = |name: &str| world.spec.cameras.get(name);
+    let vignetting = rig.cameras.iter().map(|c| optics(&c.name).map_or(0.0, |o| o.vignetting_corner_fraction)).collect();
+    let kinematics = world.spec.pan_tilt.kinematics();
+    Ok(TwinWorld { renderer: std::sync::Arc::new(renderer), kinematics, vignetting_corner_fraction: vignetting })
+}
+
+/// The twin's renderer for `rig` and its resolved `world` (`twin_world` without the
+/// devices' parts): the world at the decimation that divides the projector, the frame
+/// code's light, each camera's PSF.
+pub fn twin_renderer(rig: &RigFile, world: &World, options: &TwinRenderOptions, threads: usize) -> Result<TwinRenderer, String> {
     let mut options = options.clone();
     // The engine's projector size must divide by the decimation; fall back to the
     // largest factor that does (a stated approximation either way).
@@ -82,14 +121,14 @@ pub fn twin_world(rig: &RigFile, world: &World, options: &TwinRenderOptions, thr
     options.projector_decimation = (1..=options.projector_decimation.max(1)).rev().find(|d| w % d == 0 && h % d == 0).unwrap_or(1);
     options.render.threads = threads;
     let rig_world = rig_world(rig, world, options.projector_decimation).map_err(|e| e.to_string())?;
+    let code = code_light(rig, world).map_err(|e| e.to_string())?;
     let optics = |name: &str| world.spec.cameras.get(name);
     let psf: Vec<f64> = rig.cameras.iter().map(|c| optics(&c.name).map_or(0.0, |o| o.psf_sigma_px)).collect();
-    let vignetting = rig.cameras.iter().map(|c| optics(&c.name).map_or(0.0, |o| o.vignetting_corner_fraction)).collect();
-    let kinematics = world.spec.pan_tilt.kinematics();
-    let o = kinematics.world_from_board(0.0, 0.0) * nalgebra::Point3::from(world.object_bounds.centre_m);
-    let renderer = TwinRenderer::new(rig_world, &options, &psf, (w, h), [o.x, o.y, o.z]).map_err(|e| format!("rig {}: {e}", rig.name))?;
-    Ok(TwinWorld { renderer: std::sync::Arc::new(renderer), kinematics, vignetting_corner_fraction: vignetting })
+    let o = world.spec.pan_tilt.kinematics().world_from_board(0.0, 0.0) * nalgebra::Point3::from(world.object_bounds.centre_m);
+    TwinRenderer::new(rig_world, code, &options, &psf, (w, h), [o.x, o.y, o.z]).map_err(|e| format!("rig {}: {e}", rig.name))
 }
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod code_tests;

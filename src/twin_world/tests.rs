@@ -36,15 +36,17 @@ fn uniform_frames_from_the_white_render_equal_direct_renders() {
     let rig = sim_rig();
     let world = rig.world.as_ref().unwrap();
     let pose = world.world_from_board(0.3, 0.1);
+    // Without the frame code: the direct render below knows nothing of its cells.
     let renderer = TwinRenderer::new(
         rig_world(&rig.rig, world, 4).unwrap(),
+        None,
         &TwinRenderOptions { render: vilcap_twin::rig::RigRenderOptions { threads: 2, ..TwinRenderOptions::dry_run().render }, ..TwinRenderOptions::dry_run() },
         &[0.5],
         (1024, 768),
         [0.0, 0.0, 0.05],
     )
     .unwrap();
-    let render = |screen: Option<&ProjectorFrame>| renderer.render(&RenderRequest { camera_index: 0, world_from_board: &pose, screen }).unwrap();
+    let render = |screen: Option<&ProjectorFrame>| renderer.render(&RenderRequest { camera_index: 0, world_from_board: &pose, screen, code_light: true }).unwrap();
     let grey = frame(FrameContent::Uniform([0.5, 0.25, 0.75]));
     let shortcut = render(Some(&grey));
 

@@ -87,8 +87,9 @@ fn done_leaves_the_rig_safe_and_parked() {
     assert_manifest("done", &run, RunState::Done, Some(ExitStatus::Done), 3);
     // Frames were really shown and grabbed (the checks above are not vacuous).
     assert!(sim.projector.state().frames_shown > 0);
-    // 6 frames of the plan, and one dark frame per pose for the ambient-light check.
-    assert_eq!(sim.cameras[0].state().frames_grabbed, 6 + 3);
+    // 6 frames of the plan, one dark frame per pose for the ambient-light check, and
+    // the 4 of the latency measurement at bring-up (each code seen at once).
+    assert_eq!(sim.cameras[0].state().frames_grabbed, 6 + 3 + 4);
     assert_eq!(sim.pan_tilt.state().moves_started, 7, "two moves per pose, then the park");
 }
 

@@ -7,4 +7,5 @@ mod engine_states;
 mod exit_states;
 mod interruptions;
 mod suspend;
+mod sync;
 mod twin;

@@ -108,9 +108,10 @@ fn a_camera_link_cut_mid_pose_suspends_and_the_run_completes_as_if_uninterrupted
     assert!(!cam.streaming && cam.lifecycle == LifecycleState::Finalized, "{cam:?}");
     // 6 frames committed plus the one grabbed in pose 1 before the cut, and the
     // ambient-light check's dark frames: one before each pose started (0, 1, 1 again,
-    // 2) and one at every suspend check that found the link back.
+    // 2) and one at every suspend check that found the link back; and the 4 of the
+    // latency measurement at bring-up.
     let clear_checks = checks.iter().filter(|c| c.clear).count() as u64;
-    assert_eq!(cam.frames_grabbed, 7 + 4 + clear_checks, "{checks:?}");
+    assert_eq!(cam.frames_grabbed, 7 + 4 + clear_checks + 4, "{checks:?}");
     assert!(sim.projector.state().blank);
 }
 

@@ -39,3 +39,11 @@ impl SimCameraHandle {
         self.0.set_ambient_electrons_per_sec(rate)
     }
 }
+
+/// What tests may do to a simulated projector whose light reaches the screen: hold the
+/// previous pattern on it after the flip is reported (a late frame).
+pub trait SimProjectorControl: Send + Sync {
+    /// The next `count` frames reach the screen `late_by_secs` after they are reported
+    /// presented.
+    fn make_next_frames_late(&self, count: u32, late_by_secs: f64);
+}

@@ -36,6 +36,8 @@ pub struct HeadlessConfig {
     pub backends: wgpu::Backends,
     /// Real-time safety bound on one render plus read-back (not part of the schedule).
     pub gpu_timeout_secs: f64,
+    /// Where every shown frame draws its frame code (the rig's `[sync]`); none: no code.
+    pub frame_code: Option<vilcap_api::FrameCodeLayout>,
 }
 
 impl HeadlessConfig {
@@ -49,12 +51,19 @@ impl HeadlessConfig {
             backends: wgpu::Backends::all(),
             // Generous: lavapipe on two loaded cores renders a 4K frame in well under this.
             gpu_timeout_secs: 30.0,
+            frame_code: None,
         }
     }
 
     /// The backends actually searched (see [`Self::backends`]).
     pub fn effective_backends(&self) -> wgpu::Backends {
         effective_backends(self.backends)
+    }
+
+    /// Draw every shown frame's code on these cells (the rig's `[sync]`).
+    pub fn with_frame_code(mut self, layout: Option<vilcap_api::FrameCodeLayout>) -> Self {
+        self.frame_code = layout;
+        self
     }
 
     pub fn with_adapter(mut self, adapter: AdapterChoice) -> Self {

@@ -139,7 +139,8 @@ impl HeadlessProjector {
                     write_texels(&out.gpu.queue, texture, texels);
                 }
                 let mut encoder = out.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("present") });
-                out.pipeline.encode(&out.gpu.device, &mut encoder, out.target.view(), texture);
+                let code = crate::code_cells::uniform_bytes(self.config.frame_code.as_ref(), frame_code);
+                out.pipeline.encode(&out.gpu.device, &mut encoder, out.target.view(), texture, &code);
                 out.target.encode_copy(&mut encoder);
                 out.gpu.queue.submit([encoder.finish()]);
             })?;

@@ -6,6 +6,7 @@
 //! non-sRGB `Rgba8Unorm` target ([`pipeline::OUTPUT_FORMAT`]), so a read-back is exactly
 //! what was asked for.
 
+pub mod code_cells;
 pub mod compose;
 pub mod config;
 pub mod error;

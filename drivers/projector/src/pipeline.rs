@@ -1,5 +1,6 @@
 //! The present pipeline: a fullscreen triangle whose fragment shader loads one source
-//! texel per output pixel (shaders/present.wgsl).
+//! texel per output pixel (shaders/present.wgsl), with the frame code's cells drawn
+//! over it (code_cells.rs).
 
 use crate::error::ProjectorError;
 
@@ -51,6 +52,15 @@ impl PresentPipeline {
                     sample_type: wgpu::TextureSampleType::Float { filterable: false },
                     view_dimension: wgpu::TextureViewDimension::D2,
                     multisampled: false,
+                },
+                count: None,
+            }, wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(crate::code_cells::UNIFORM_BYTES as u64),
                 },
                 count: None,
             }],
@@ -113,14 +123,31 @@ impl PresentPipeline {
         }
     }
 
-    /// Record a pass that clears `target` to black and, given a source, draws it.
-    pub fn encode(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, source: Option<&wgpu::Texture>) {
+    /// Record a pass that clears `target` to black and, given a source, draws it with
+    /// the code cells `code` (`code_cells::uniform_bytes`) over it.
+    pub fn encode(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        source: Option<&wgpu::Texture>,
+        code: &[u8],
+    ) {
+        use wgpu::util::DeviceExt;
         let bind_group = source.map(|texture| {
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            let cells = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("present code cells"),
+                contents: code,
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
             device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("present source"),
                 layout: &self.layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 1, resource: cells.as_entire_binding() },
+                ],
             })
         });
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

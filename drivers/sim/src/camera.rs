@@ -2,14 +2,15 @@
 //! noise in electrons as image-formation.md states it: Poisson photon and dark noise,
 //! Gaussian read noise, full-well clipping, a pedestal, quantisation to the bit depth.
 //! The disc's brightness follows the projector's mean drive, and its texture turns
-//! with the pan/tilt, so frames differ from pose to pose.
+//! with the pan/tilt, so frames differ from pose to pose. Where the rig has a frame
+//! code, the witness card's cells show the code of what the projector shows.
 
 use crate::noise::rng_for;
 use crate::world::SimWorld;
 use rand_distr::{Distribution, Normal, Poisson};
 use std::sync::{Arc, Mutex, MutexGuard};
 use vilcap_api::{
-    Camera, CameraRead, CameraSettings, Clock, DeviceError, DeviceInfo, DeviceResult, Frame, FrameMeta, Lifecycle,
+    Camera, CameraRead, CameraSettings, Clock, CodeView, DeviceError, DeviceInfo, DeviceResult, Frame, FrameMeta, Lifecycle,
     LifecycleState, PixelFormat, Roi, SimCameraControl, SimCameraHandle, SimCameraState,
 };
 use vilcap_scene::rig::{CameraSpec, SimulationSpec};
@@ -45,7 +46,12 @@ pub struct SimCamera {
     world: SimWorld,
     clock: Arc<dyn Clock>,
     handle: PlainCameraHandle,
+    /// Where this camera sees the witness card's cells.
+    code_view: Option<CodeView>,
 }
+
+/// The witness card's signal under a lit cell, as a multiple of the white screen's.
+const CARD_SIGNAL_REL: f64 = 1.5;
 
 /// Light of a black projector, as a fraction of white (the black level lights the
 /// object in every frame; image-formation.md).
@@ -73,7 +79,22 @@ impl SimCamera {
             world,
             clock,
             handle: PlainCameraHandle { inner: Arc::new(Mutex::new(state)) },
+            code_view: None,
         }
+    }
+
+    /// Draw the witness card's cells where this camera sees them.
+    pub fn with_code_view(mut self, view: Option<CodeView>) -> Self {
+        self.code_view = view;
+        self
+    }
+
+    /// Per sensor pixel inside a card cell, the cell's drive value for what the
+    /// projector shows now (0 while it is blank).
+    fn card_drive(&self, col: u32, row: u32, drives: &[f32]) -> Option<f64> {
+        let view = self.code_view.as_ref()?;
+        let cell = view.cells.iter().position(|c| c.contains(col, row))?;
+        Some(drives.get(cell).copied().unwrap_or(0.0) as f64)
     }
 
     pub fn handle(&self) -> SimCameraHandle {
@@ -110,7 +131,13 @@ impl SimCamera {
         let Roi { x: x0, y: y0, width, height } = self.settings.roi;
         let (w, h) = (self.spec.width_px as f64, self.spec.height_px as f64);
         let pose = self.world.pan_tilt.position_now();
-        let drive = self.world.projector.state().mean_drive;
+        let projector = self.world.projector.state();
+        let drive = projector.mean_drive;
+        let code = projector.last.and_then(|p| p.frame_code).filter(|_| !projector.blank);
+        let drives = match (&self.world.frame_code, code) {
+            (Some(layout), Some(code)) => layout.cell_drives(code),
+            _ => Vec::new(),
+        };
         let luminance = (drive[0] as f64 + drive[1] as f64 + drive[2] as f64) / 3.0;
         let screen = self.physics.white_signal_electrons_per_sec * (luminance + BLACK_LEVEL_FRACTION);
         let exposure = self.settings.exposure_secs;
@@ -127,7 +154,11 @@ impl SimCamera {
             for col in x0..x0 + width {
                 let x = (col as f64 + 0.5) / w - 0.5;
                 let y = ((row as f64 + 0.5) / h - 0.5) * h / w;
-                let mean_e = (screen * Self::albedo(x, y, pose.pan_rad, pose.tilt_rad)
+                let lit = match self.card_drive(col, row, &drives) {
+                    Some(d) => self.physics.white_signal_electrons_per_sec * CARD_SIGNAL_REL * (d + BLACK_LEVEL_FRACTION),
+                    None => screen * Self::albedo(x, y, pose.pan_rad, pose.tilt_rad),
+                };
+                let mean_e = (lit
                     + ambient
                     + self.physics.dark_current_electrons_per_sec)
                     * exposure;

@@ -21,6 +21,8 @@ pub struct SimHandles {
     pub pan_tilt: SimPanTiltHandle,
     pub projector: SimProjectorHandle,
     pub cameras: Vec<SimCameraHandle>,
+    /// Late frames, where the simulator has a screen to be late on (the twin's).
+    pub projector_faults: Option<std::sync::Arc<dyn vilcap_api::SimProjectorControl>>,
 }
 
 /// The plain simulators' defaults where a rig file has no `[simulation]` table.
@@ -50,13 +52,23 @@ pub fn build_sim_rig(rig: &RigFile, seed: u64, initial: PanTiltPosition, clock: 
     let pan_tilt = SimPanTilt::new("pan_tilt", rig_limits(rig), initial, clock.clone());
     let pr = &rig.projector;
     let projector = SimProjector::new("projector", pr.width_px, pr.height_px, pr.refresh_hz, pr.latency_frames, clock.clone());
-    let world = SimWorld { pan_tilt: pan_tilt.handle(), projector: projector.handle(), seed };
+    // `RigFile::parse` checked `[sync]`, so its layout and views exist.
+    let frame_code = rig.sync.as_ref().and_then(|s| s.layout((pr.width_px, pr.height_px)).ok());
+    let world = SimWorld { pan_tilt: pan_tilt.handle(), projector: projector.handle(), seed, frame_code };
     let physics = rig.simulation.clone().unwrap_or_else(default_physics);
-    let cameras: Vec<SimCamera> = rig.cameras.iter().map(|c| SimCamera::new(c, &physics, world.clone(), clock.clone())).collect();
+    let cameras: Vec<SimCamera> = rig
+        .cameras
+        .iter()
+        .map(|c| {
+            let view = rig.sync.as_ref().and_then(|s| s.view(&c.name, (c.width_px, c.height_px))).and_then(Result::ok);
+            SimCamera::new(c, &physics, world.clone(), clock.clone()).with_code_view(view)
+        })
+        .collect();
     let handles = SimHandles {
         pan_tilt: pan_tilt.handle(),
         projector: projector.handle(),
         cameras: cameras.iter().map(SimCamera::handle).collect(),
+        projector_faults: None,
     };
     SimDevices {
         pan_tilt: Box::new(pan_tilt),

@@ -10,4 +10,6 @@ pub struct SimWorld {
     pub projector: SimProjectorHandle,
     /// The run seed: every noise draw derives from it and the clock time of the draw.
     pub seed: u64,
+    /// The rig's frame code (`[sync]`): the cameras draw the witness card it lights.
+    pub frame_code: Option<vilcap_api::FrameCodeLayout>,
 }

@@ -13,7 +13,13 @@ impl Session {
         accumulators: BTreeMap<String, PoseAccumulator>,
         mut events: Vec<EventDoc>,
     ) -> Flow<PoseEnd> {
-        for (camera, acc) in accumulators {
+        for (camera, mut acc) in accumulators {
+            if let Ok(Some(sync)) = &self.sync {
+                let roi = rig.cameras.iter().find(|c| c.info().name == camera).map(|c| c.settings().roi);
+                if let Some(card) = roi.and_then(|roi| sync.card_in_frame(&camera, (roi.x, roi.y))) {
+                    acc.exclude(card);
+                }
+            }
             let result = acc.finish();
             let rel = self.run.pose_result_rel_path(pose.index, &camera);
             let sha = write_pose_result_exr(

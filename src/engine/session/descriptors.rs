@@ -1,4 +1,4 @@
-//! The descriptors of the journal's two streams: every field with its type and units.
+//! The descriptors of the journal's streams: every field with its type and units.
 
 use super::*;
 
@@ -38,6 +38,25 @@ pub(super) fn descriptor_poses() -> Document {
             field("valid_pixels", "integer", "pixels"),
             field("mean_value", "number", "counts_per_sec"),
             field("pixels_sha256", "string", "none"),
+        ],
+    })
+}
+
+pub(super) fn descriptor_rejected_frames() -> Document {
+    Document::Descriptor(DescriptorDoc {
+        stream: "rejected-frames".into(),
+        fields: vec![
+            field("camera", "string", "none"),
+            field("pattern", "integer", "none"),
+            field("frame_code", "integer", "none"),
+            field("expected_code", "integer", "none"),
+            field("seen_code", "integer", "none"),
+            field("min_contrast", "number", "none"),
+            field("verdict", "string", "none"),
+            field("exposure_start", "integer", "nanos"),
+            field("file", "file", "counts"),
+            field("samples_sha256", "string", "none"),
+            field("exposure_secs", "number", "secs"),
         ],
     })
 }

@@ -13,8 +13,9 @@ mod pause;
 mod poses;
 mod steps;
 mod suspend;
+mod sync_check;
 
-use descriptors::{descriptor_frames, descriptor_poses};
+use descriptors::{descriptor_frames, descriptor_poses, descriptor_rejected_frames};
 use crate::engine::accumulate::{NoiseModel, PoseAccumulator};
 use crate::engine::chooser::choose;
 use crate::engine::control::{ControlAction, ControlInbox, ControlRequest};
@@ -158,6 +159,8 @@ pub struct Session {
     noise: NoiseModel,
     threads: usize,
     composer: std::sync::Mutex<Option<Box<dyn crate::engine::PatternComposer>>>,
+    /// The rig's `[sync]` (none: frames are not checked), or why it cannot be used.
+    sync: Result<Option<crate::engine::frame_sync::FrameSync>, String>,
 }
 
 type Flow<T> = Result<T, EngineError>;
@@ -199,7 +202,7 @@ impl Session {
                 plan,
                 wall_utc: utc_now_string(),
             });
-            s.append(vec![start, descriptor_frames(), descriptor_poses()])
+            s.append(vec![start, descriptor_frames(), descriptor_poses(), descriptor_rejected_frames()])
         })
     }
 
@@ -214,6 +217,7 @@ impl Session {
 
     fn from_setup(setup: SessionSetup, p: Progress) -> (Session, DeviceSet, Software, bool) {
         let physics = setup.rig.simulation.clone().unwrap_or_else(vilcap_sim::default_physics);
+        let sync = crate::engine::frame_sync::FrameSync::from_rig(&setup.rig);
         let s = Session {
             run: setup.run,
             plan: setup.plan,
@@ -237,6 +241,7 @@ impl Session {
             },
             threads: setup.threads,
             composer: std::sync::Mutex::new(setup.composer),
+            sync,
         };
         (s, setup.devices, setup.software, setup.dry_run)
     }
@@ -327,6 +332,12 @@ impl Session {
         if let Err(e) = self.set_soft_limits(&mut rig) {
             self.reason = format!("soft limits: {e}");
             self.event(EngineEvent::Fault);
+        }
+        if self.machine.state() == EngineState::Running {
+            if let Err(e) = self.measure_latency(&mut rig)? {
+                self.reason = e;
+                self.event(EngineEvent::Fault);
+            }
         }
         self.manifest(RunState::Running, None)?;
         if let Some(pb) = &self.progress {

@@ -91,8 +91,7 @@ impl Session {
                     return Err(StepError::Data(format!("grab for pattern {pattern} while pattern {shown_pattern} is shown")));
                 }
                 let position = rig.pan_tilt.position()?;
-                let timeout = self.plan.template.grab_timeout_secs;
-                let frame = camera_mut(rig, camera)?.grab(timeout)?;
+                let frame = self.grab_checked(rig, pose, camera, *pattern, frame_code, events)?;
                 let weight = self.plan.patterns[*pattern].weight;
                 let acc = accumulators
                     .entry(camera.clone())
@@ -102,11 +101,7 @@ impl Session {
                 let saturated_pixels = frame.samples.iter().filter(|z| **z >= saturation).count() as u64;
                 let file = if self.plan.keep_raw_frames {
                     let rel = self.run.frame_rel_path(pose.index, camera, *pattern);
-                    let path = self.run.abs(&rel);
-                    if let Some(parent) = path.parent() {
-                        std::fs::create_dir_all(parent).map_err(|e| StepError::Engine(RecordsError::Io { path: parent.to_path_buf(), op: "create frame folder", source: e }.into()))?;
-                    }
-                    write_frame_exr(&*self.storage, &path, &frame).map_err(|e| StepError::Engine(e.into()))?;
+                    self.write_raw_frame(&rel, &frame)?;
                     Some(rel)
                 } else {
                     None
@@ -143,6 +138,98 @@ impl Session {
         Ok(())
     }
 
+    /// Grab one frame for a pattern. Where the rig has `[sync]` it is checked against
+    /// its frame code: a rejected frame is journaled and grabbed again (a refresh
+    /// later), up to the rig's `max_regrabs`; then the step fails and the pose with it.
+    /// A weighted frame with saturated pixels (outside the witness card) is journaled
+    /// and grabbed again at a quarter of the exposure, down to the camera's shortest, at
+    /// most `MAX_SATURATION_REGRABS` times; what still saturates then is marked invalid
+    /// by the accumulator.
+    fn grab_checked(
+        &mut self,
+        rig: &mut ActiveRig,
+        pose: &PlannedPose,
+        camera: &str,
+        pattern: usize,
+        frame_code: u64,
+        events: &mut Vec<EventDoc>,
+    ) -> Result<vilcap_api::Frame, StepError> {
+        let timeout = self.plan.template.grab_timeout_secs;
+        let refresh_secs = 1.0 / rig.projector.refresh_hz();
+        let max_regrabs = self.max_regrabs();
+        let weighted = self.plan.patterns.get(pattern).is_some_and(|p| p.weight != 0.0);
+        let (mut late_grabs, mut saturated_grabs, mut attempt) = (0u32, 0u32, 0u32);
+        loop {
+            let cam = camera_mut(rig, camera)?;
+            let roi = cam.settings().roi;
+            let frame = cam.grab(timeout)?;
+            let verdict = self.verdict(camera, &frame, (roi.x, roi.y), frame_code)?;
+            let rejection = match &verdict {
+                Some(v) if !v.accepted() => Some(Rejection::Code(v.clone())),
+                _ => {
+                    let saturated = weighted.then(|| self.saturated_outside_card(camera, &frame, (roi.x, roi.y))).unwrap_or(0);
+                    let (min_exposure, _) = camera_mut(rig, camera)?.exposure_range_secs();
+                    let shorter = (frame.meta.exposure_secs / 4.0).max(min_exposure);
+                    (saturated > 0 && saturated_grabs < MAX_SATURATION_REGRABS && shorter < frame.meta.exposure_secs)
+                        .then_some(Rejection::Saturated { pixels: saturated, shorter_secs: shorter })
+                }
+            };
+            let Some(rejection) = rejection else { return Ok(frame) };
+            attempt += 1;
+            let seq = self.p.next_seq + events.len() as u64;
+            events.push(self.rejected_frame_event(pose, camera, pattern, frame_code, &frame, &rejection, attempt, seq)?);
+            match rejection {
+                Rejection::Code(v) => {
+                    tracing::warn!(
+                        "pose {}: {camera}'s frame for pattern {pattern} shows code {} ({}, weakest bit {:.2}): not used, grabbing again",
+                        pose.index,
+                        v.seen_code,
+                        v.name(),
+                        v.min_contrast
+                    );
+                    late_grabs += 1;
+                    if late_grabs > max_regrabs {
+                        return Err(StepError::Data(format!(
+                            "{camera}: {late_grabs} frames in a row for pattern {pattern} did not show its frame code (the last: {}, code {}, weakest bit {:.2}); none was used. Is the rig's latency_frames long enough, and the witness card where [sync.cameras.{camera}] says?",
+                            v.name(),
+                            v.seen_code,
+                            v.min_contrast
+                        )));
+                    }
+                    self.clock.sleep_secs(refresh_secs);
+                }
+                Rejection::Saturated { pixels, shorter_secs } => {
+                    tracing::info!(
+                        "pose {}: {camera}'s frame for pattern {pattern} saturates {pixels} pixels at {} s: grabbing again at {shorter_secs} s",
+                        pose.index,
+                        frame.meta.exposure_secs
+                    );
+                    saturated_grabs += 1;
+                    camera_mut(rig, camera)?.set_exposure_secs(shorter_secs)?;
+                }
+            }
+        }
+    }
+
+    /// Saturated samples of a frame, the witness card's pixels left out.
+    fn saturated_outside_card(&self, camera: &str, frame: &vilcap_api::Frame, roi_origin: (u32, u32)) -> u64 {
+        let card = match &self.sync {
+            Ok(Some(sync)) => sync.card_in_frame(camera, roi_origin),
+            _ => None,
+        };
+        let saturation = frame.saturation_counts();
+        let (w, channels) = (frame.meta.width as usize, frame.meta.pixel_format.channels());
+        frame
+            .samples
+            .iter()
+            .enumerate()
+            .filter(|(i, z)| {
+                let px = i / channels;
+                **z >= saturation && !card.is_some_and(|c| c.contains((px % w) as u32, (px / w) as u32))
+            })
+            .count() as u64
+    }
+
     pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32), view: crate::plan::View) -> Result<ProjectorFrame, StepError> {
         let p = self.plan.patterns.get(pattern).ok_or_else(|| StepError::Data(format!("no pattern {pattern}")))?;
         let content = match (p.probe_level, &p.image_file) {
@@ -157,6 +244,17 @@ impl Session {
         };
         Ok(ProjectorFrame { frame_code, width, height, content })
     }
+}
+
+/// Re-grabs of a saturating frame at ever shorter exposures (each a quarter).
+const MAX_SATURATION_REGRABS: u32 = 3;
+
+/// Why a grabbed frame was not used.
+pub(super) enum Rejection {
+    /// Its frame code was not its pattern's.
+    Code(crate::engine::frame_sync::FrameVerdict),
+    /// Pixels outside the witness card saturated; grabbed again at `shorter_secs`.
+    Saturated { pixels: u64, shorter_secs: f64 },
 }
 
 pub(super) enum StepError {

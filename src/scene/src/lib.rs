@@ -5,6 +5,7 @@
 pub mod hash;
 pub mod input_error;
 pub mod rig;
+pub mod sync;
 
 pub use hash::{sha256_hex, ContentHash};
 pub use input_error::{InputError, InputErrorKind, Location};

@@ -7,6 +7,7 @@
 
 use crate::hash::ContentHash;
 use crate::input_error::{find_key, parse_toml, InputError, InputErrorKind};
+use crate::sync::{check_sync, SyncSpec};
 use crate::world::{check_values, World, WorldSpec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -33,6 +34,9 @@ pub struct RigFile {
     /// Not serialised when absent, so a rig without it writes out as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub world: Option<WorldSpec>,
+    /// Where the frame code is shown and seen (sync.rs); absent: frames are not checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sync: Option<SyncSpec>,
 }
 
 /// Conditions that suspend a capture until they clear (besides a lost link or a
@@ -259,6 +263,9 @@ impl RigFile {
         }
         if let Some(world) = &self.world {
             check_values(world, self, text, source)?;
+        }
+        if let Some(sync) = &self.sync {
+            check_sync(sync, self, text, source)?;
         }
         Ok(())
     }

@@ -40,6 +40,8 @@ pub struct WindowConfig {
     pub backends: wgpu::Backends,
     /// Real-time safety bound on opening the window and on one present.
     pub gpu_timeout_secs: f64,
+    /// Where every shown frame draws its frame code (the rig's `[sync]`); none: no code.
+    pub frame_code: Option<vilcap_api::FrameCodeLayout>,
 }
 
 impl WindowConfig {
@@ -52,6 +54,7 @@ impl WindowConfig {
             adapter: AdapterChoice::Default,
             backends: wgpu::Backends::all(),
             gpu_timeout_secs: 30.0,
+            frame_code: None,
         }
     }
 
@@ -62,6 +65,12 @@ impl WindowConfig {
 
     pub fn with_display(mut self, display: &str) -> Self {
         self.display = Some(display.to_string());
+        self
+    }
+
+    /// Draw every shown frame's code on these cells (the rig's `[sync]`).
+    pub fn with_frame_code(mut self, layout: Option<vilcap_api::FrameCodeLayout>) -> Self {
+        self.frame_code = layout;
         self
     }
 

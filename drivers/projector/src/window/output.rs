@@ -38,6 +38,9 @@ pub(crate) struct WindowOutput {
     /// Whether the last picture presented had any lit pixel.
     lit: bool,
     timeout_secs: f64,
+    /// Where frames draw their code, and the shown frame's cells (code_cells.rs).
+    frame_code: Option<vilcap_api::FrameCodeLayout>,
+    code: Vec<u8>,
 }
 
 impl WindowOutput {
@@ -100,6 +103,8 @@ impl WindowOutput {
             shown: Shown::Black,
             lit: false,
             timeout_secs: config.gpu_timeout_secs,
+            frame_code: config.frame_code.clone(),
+            code: crate::code_cells::uniform_bytes(None, None),
         };
         output.present(Shown::Black)?;
         Ok(output)
@@ -122,10 +127,15 @@ impl WindowOutput {
         let texture = upload_target(&self.pixels, &self.uniform, frame, self.size())?;
         let shown = if std::ptr::eq(texture, &self.pixels) { Shown::Pixels } else { Shown::Uniform };
         let texels = quantize::rgba8(&frame.content);
-        let lit = texels.chunks_exact(4).any(|t| t[..3].iter().any(|&b| b != 0));
+        let code_lit = self.frame_code.as_ref().is_some_and(|l| l.cell_drives(frame.frame_code).iter().any(|d| quantize::level(*d) > 0));
+        let lit = code_lit || texels.chunks_exact(4).any(|t| t[..3].iter().any(|&b| b != 0));
         let (queue, texture) = (&self.gpu.queue, texture);
         self.gpu.checked(|| write_texels(queue, texture, &texels))?;
-        self.present(shown)?;
+        let previous = std::mem::replace(&mut self.code, crate::code_cells::uniform_bytes(self.frame_code.as_ref(), Some(frame.frame_code)));
+        if let Err(e) = self.present(shown) {
+            self.code = previous;
+            return Err(e);
+        }
         self.lit = lit;
         Ok(())
     }
@@ -163,7 +173,7 @@ impl WindowOutput {
         let (device, queue, pipeline) = (&self.gpu.device, &self.gpu.queue, &self.pipeline);
         self.gpu.checked(|| {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("window present") });
-            pipeline.encode(device, &mut encoder, &view, source);
+            pipeline.encode(device, &mut encoder, &view, source, &self.code);
             queue.submit([encoder.finish()]);
         })?;
         queue.present(frame);

@@ -6,6 +6,7 @@ mod support;
 
 mod compliance;
 mod compose;
+mod frame_code;
 mod lifecycle;
 mod readback;
 mod texture;

@@ -342,6 +342,28 @@ mod in_child {
         assert!(p.is_blank());
         screen.wait_for(&vec![0; (w * h * 3) as usize], "after blank");
 
+        // With a frame code, its cells are drawn over the frame: read back from the X
+        // server, lit cells 255, dark ones 0, the rest of the frame as sent.
+        let layout = vilcap_api::FrameCodeLayout::new(3, vilcap_api::PixelRect::row(6, [40, 20], [10, 8], [12, 0]), 1.0, (w, h)).unwrap();
+        let mut coded = config(MonitorChoice::Index(0));
+        coded.frame_code = Some(layout.clone());
+        let mut c = WindowProjector::new(coded, Arc::new(WallClock::new()));
+        c.on_configure().unwrap();
+        c.on_activate().unwrap();
+        c.show(&frame(&want, w, h, 5)).unwrap();
+        let mut with_code = want.clone();
+        for (cell, drive) in layout.cells.iter().zip(layout.cell_drives(5)) {
+            for y in cell.y..cell.y + cell.height {
+                for x in cell.x..cell.x + cell.width {
+                    let i = ((y * w + x) * 3) as usize;
+                    with_code[i..i + 3].copy_from_slice(&[if drive > 0.0 { 255 } else { 0 }; 3]);
+                }
+            }
+        }
+        screen.wait_for(&with_code, "the pattern with frame code 5's cells");
+        c.on_finalize().unwrap();
+        drop(c);
+
         // A uniform frame, then deactivate: black again.
         p.show(&ProjectorFrame { frame_code: 44, width: w, height: h, content: FrameContent::Uniform([1.0, 128.0 / 255.0, 1.0 / 255.0]) }).unwrap();
         screen.wait_for(&[255u8, 128, 1].repeat((w * h) as usize), "a uniform frame");

@@ -48,6 +48,16 @@ pub struct TwinCameraConfig {
 }
 
 impl TwinCameraConfig {
+    /// `V(u)` at sensor pixel (col, row): `1 − vignetting_at_corner · r² / r²_corner`,
+    /// r from the sensor's centre.
+    pub fn flat_field_at(&self, col: u32, row: u32) -> f64 {
+        let (w, h) = (self.width_px as f64, self.height_px as f64);
+        let corner_r2 = ((w - 1.0) / 2.0).powi(2) + ((h - 1.0) / 2.0).powi(2);
+        let dx = col as f64 - (w - 1.0) / 2.0;
+        let dy = row as f64 - (h - 1.0) / 2.0;
+        1.0 - self.vignetting_at_corner * (dx * dx + dy * dy) / corner_r2.max(1e-12)
+    }
+
     /// From a rig file's camera and its simulation physics.
     pub fn from_rig(spec: &CameraSpec, physics: &SimulationSpec, camera_index: usize, run_seed: u64) -> Result<Self, String> {
         let mut pixel_formats = Vec::new();
@@ -190,7 +200,8 @@ impl TwinCamera {
             let frame = interval.frame.as_deref();
             let image = cache
                 .get_or_render(&world_from_board, frame, || {
-                    self.renderer.render(&RenderRequest { camera_index: self.config.camera_index, world_from_board: &world_from_board, screen: frame })
+                    let request = RenderRequest { camera_index: self.config.camera_index, world_from_board: &world_from_board, screen: frame, code_light: true };
+                    self.renderer.render(&request)
                 })
                 .map_err(|e| DeviceError::DeviceReported { device: self.name(), code: 0, message: format!("twin render failed: {e}") })?;
             if image.pixels().len() != n {
@@ -213,16 +224,12 @@ impl TwinCamera {
     fn photosite_rates(&self, radiance: &[[f64; 3]]) -> DeviceResult<Image<f64>> {
         let Roi { x: x0, y: y0, width, height } = self.settings.roi;
         let ambient = self.handle.lock().0.ambient_electrons_per_sec;
-        let (w, h) = (self.config.width_px as f64, self.config.height_px as f64);
-        let corner_r2 = ((w - 1.0) / 2.0).powi(2) + ((h - 1.0) / 2.0).powi(2);
         let bayer = self.settings.pixel_format == PixelFormat::BayerRggb16;
         let mut out = Vec::with_capacity((width * height) as usize);
         for row in y0..y0 + height {
             for col in x0..x0 + width {
                 let p = radiance[(row * self.config.width_px + col) as usize];
-                let dx = col as f64 - (w - 1.0) / 2.0;
-                let dy = row as f64 - (h - 1.0) / 2.0;
-                let flat = 1.0 - self.config.vignetting_at_corner * (dx * dx + dy * dy) / corner_r2.max(1e-12);
+                let flat = self.config.flat_field_at(col, row);
                 // The mosaic is laid on the sensor, so a photosite's colour follows its
                 // sensor coordinates, not the ROI's.
                 let value = if bayer { p[BayerPattern::Rggb.channel_at(col, row)] } else { (p[0] + p[1] + p[2]) / 3.0 };

@@ -115,3 +115,10 @@ impl<P: Projector> Projector for TwinProjector<P> {
         Ok(presented)
     }
 }
+
+/// The engine's tests make frames late on whichever simulator a dry run uses.
+impl vilcap_api::SimProjectorControl for TwinProjectorHandle {
+    fn make_next_frames_late(&self, count: u32, late_by_secs: f64) {
+        TwinProjectorHandle::make_next_frames_late(self, count, late_by_secs)
+    }
+}

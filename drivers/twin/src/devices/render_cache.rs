@@ -1,9 +1,10 @@
 //! Renders a camera has made recently, by pose and screen content: a pose's frames
 //! repeat patterns (every black frame is the same picture), and light is linear, so a
 //! frame whose exposure spans two patterns is the time-weighted sum of two cached
-//! renders. Keyed by exact bits (pose) and content (frame: its drive values, compared in
-//! full — far cheaper than a render), never by a tolerance, so a hit returns exactly what a
-//! fresh render would. The frame code is not in the key: it does not light the object.
+//! renders. Keyed by exact bits (pose), the frame code and the content (frame: its drive
+//! values, compared in full — far cheaper than a render), never by a tolerance, so a hit
+//! returns exactly what a fresh render would. The frame code is in the key because the
+//! camera sees it: the witness card in the image shows the code's cells.
 
 use std::sync::Arc;
 use nalgebra::Isometry3;
@@ -16,7 +17,8 @@ const CAPACITY: usize = 8;
 #[derive(Debug, Clone, PartialEq)]
 struct Key {
     pose_bits: [u64; 7],
-    frame: Option<FrameKey>,
+    /// The frame's code and content (`None`: blank).
+    frame: Option<(u64, FrameKey)>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -27,11 +29,12 @@ enum FrameKey {
 }
 
 impl FrameKey {
-    fn of(frame: &ProjectorFrame) -> FrameKey {
-        match &frame.content {
+    fn of(frame: &ProjectorFrame) -> (u64, FrameKey) {
+        let content = match &frame.content {
             FrameContent::Uniform(v) => FrameKey::Uniform { drive_bits: v.map(f32::to_bits), width: frame.width, height: frame.height },
             FrameContent::Pixels(p) => FrameKey::Pixels { buffer: p.clone(), width: frame.width, height: frame.height },
-        }
+        };
+        (frame.frame_code, content)
     }
 }
 
@@ -75,7 +78,8 @@ fn keys_equal(a: &Key, b: &Key) -> bool {
     }
     match (&a.frame, &b.frame) {
         (None, None) => true,
-        (Some(FrameKey::Pixels { buffer: b1, width: w1, height: h1 }), Some(FrameKey::Pixels { buffer: b2, width: w2, height: h2 })) => {
+        (Some((c1, _)), Some((c2, _))) if c1 != c2 => false,
+        (Some((_, FrameKey::Pixels { buffer: b1, width: w1, height: h1 })), Some((_, FrameKey::Pixels { buffer: b2, width: w2, height: h2 }))) => {
             w1 == w2 && h1 == h2 && (Arc::ptr_eq(b1, b2) || b1[..] == b2[..])
         }
         (Some(x), Some(y)) => x == y,

@@ -29,6 +29,10 @@ pub struct RenderRequest<'a> {
     pub camera_index: usize,
     pub world_from_board: &'a Isometry3<f64>,
     pub screen: Option<&'a ProjectorFrame>,
+    /// Whether the projector shows the frame's code on its code cells (a shown frame
+    /// always does; off renders the same frame with those cells dark, to measure what
+    /// the code's light changes). Nothing to a renderer whose rig shows no code.
+    pub code_light: bool,
 }
 
 /// Radiance per camera pixel (linear camera RGB, in the units the rig's

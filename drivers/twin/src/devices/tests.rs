@@ -302,3 +302,42 @@ fn the_twin_camera_passes_the_camera_compliance_suite() {
     let r = rig(1);
     vilcap_api::compliance::CameraSuite { clock: r.clock.clone() }.run(Box::new(r.camera)).unwrap();
 }
+
+/// The witness card shows the frame code, so the same content under another code is
+/// another picture; the same frame again is a cache hit.
+#[test]
+fn the_render_cache_keys_on_the_frame_code() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    struct Counting(Arc<AtomicUsize>);
+    impl SceneRenderer for Counting {
+        fn render(&self, request: &RenderRequest<'_>) -> Result<Image<[f64; 3]>, String> {
+            assert!(request.code_light, "a shown frame carries its code's light");
+            self.0.fetch_add(1, Ordering::SeqCst);
+            Image::filled(32, 24, [0.1; 3]).map_err(|e| e.to_string())
+        }
+    }
+    let calls = Arc::new(AtomicUsize::new(0));
+    let clock: Arc<dyn Clock> = Arc::new(VirtualClock::new());
+    let screen = ScreenTimeline::new();
+    let mut projector = TwinProjector::new(vilcap_sim_free::Projector { clock: clock.clone(), last: None }, screen.clone());
+    let config = TwinCameraConfig::from_rig(&spec(), &physics(), 0, 1).unwrap();
+    let mut camera = TwinCamera::new(config, Arc::new(FixedPose(Isometry3::identity())), screen, Arc::new(Counting(calls.clone())), clock);
+    start(&mut camera);
+    projector.show(&uniform(1, 0.5)).unwrap();
+    camera.grab(1.0).unwrap();
+    camera.grab(1.0).unwrap();
+    assert_eq!(calls.load(Ordering::SeqCst), 1, "the same frame again is a hit");
+    projector.show(&uniform(2, 0.5)).unwrap();
+    camera.grab(1.0).unwrap();
+    assert_eq!(calls.load(Ordering::SeqCst), 2, "the same content under another code is rendered again");
+}
+
+#[test]
+fn the_flat_field_falls_off_with_the_squared_radius() {
+    let mut config = TwinCameraConfig::from_rig(&spec(), &physics(), 0, 1).unwrap();
+    config.vignetting_at_corner = 0.2;
+    assert!((config.flat_field_at(0, 0) - 0.8).abs() < 1e-12);
+    assert!((config.flat_field_at(31, 23) - 0.8).abs() < 1e-12);
+    let centre = config.flat_field_at(16, 12);
+    assert!(centre > 0.99 && centre < 1.0, "{centre}");
+}

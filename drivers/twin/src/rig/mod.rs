@@ -29,7 +29,11 @@
 //! the object, the sphere, the board and every body box); screen → mirror sphere →
 //! camera; the screen and the boxes seen directly (the room is black). The
 //! frame-dependent screen terms (black, flare, spreading) are in L_s, each with an off
-//! switch. **Not modelled yet** (their switches in `LightPaths` exist and `validate`
+//! switch. Projector → baffle: pixels named in `ProjectorConfig::intercepted` (the
+//! frame code's cells, caught by the witness card) send their covered share nowhere
+//! on the screen (G(p) × (1 − covered), fractional for a decimated projector's edge
+//! pixels) but still count in the flare; the card itself is drawn by the twin's
+//! camera renderer (vilcap's `twin_world`), not here. **Not modelled yet** (their switches in `LightPaths` exist and `validate`
 //! refuses them when on): corner-wall interreflection, object interreflection, light
 //! bounced by the board or the room, caustics from the sphere, and the object's or the
 //! sphere's shadow on the screen in the projector's beam.
@@ -43,7 +47,8 @@
 //! - world.rs: the parameters, defaults and validation; error.rs: `RigError`.
 //! - screen.rs: panels, reflectance texture, projector-pixel footprints;
 //!   polygon.rs: clipping, areas.
-//! - radiance.rs: L_s of a drive frame, and the rig-ideal input; spread.rs: spreading.
+//! - radiance.rs: L_s of a drive frame, and the rig-ideal input; spread.rs: spreading;
+//!   intercept.rs: the share of each pixel a baffle catches before the screen.
 //! - emitters.rs: the quadtree of flux sums (Barnes–Hut); shade.rs: the fast and the
 //!   brute-force near-field sums; transport.rs: the per-pose transport cache (a
 //!   fixed, visibility-tested cut per shading point with kernels and gradients; a
@@ -62,6 +67,7 @@
 
 mod emitters;
 mod error;
+mod intercept;
 mod mirror;
 pub(crate) mod polygon;
 mod prepared;
@@ -78,6 +84,7 @@ mod world;
 
 pub use emitters::EmitterTree;
 pub use error::RigError;
+pub use intercept::{covered_share, InterceptedRect};
 pub use prepared::PreparedRig;
 pub use radiance::{flat_field, screen_radiance, DriveFrame, ScreenRadiance};
 pub use render::{OwnedPoseCache, PoseCache, PoseCacheStats, RigImage, RigRenderOptions, ShadeMode};

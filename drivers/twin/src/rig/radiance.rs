@@ -3,14 +3,18 @@
 //!
 //! ```text
 //! L_s(p) = S[ G(p) · M · g(v(p)) + L_black(p) + L_flare(p) ]
-//! G(p)       = ρ(s(p)) · Ā / A(p)          (A: the pixel's footprint area, Ā their mean)
+//! G(p)       = ρ(s(p)) · Ā / A(p) · (1 − c(p))
+//!              (A: the pixel's footprint area, Ā their mean; c: the share a baffle
+//!              intercepts before the screen, intercept.rs)
 //! L_black(p) = G(p) · M · leak             (black switch)
 //! L_flare(p) = k_flare · G(p) · mean_q M · g(v(q))   (flare switch)
 //! S          = (1 − a) I + a · blur_σ      (spreading switch; within each panel)
 //! ```
 //!
-//! Equal flux per pixel, so G carries keystone and fall-off. Pixels off the screen
-//! emit nothing. The rig-ideal input skips all of this: its radiance is given.
+//! Equal flux per pixel, so G carries keystone and fall-off. Pixels off the screen,
+//! and pixels wholly intercepted, emit nothing on it. The flare's mean is over every
+//! projector pixel at its drive, intercepted ones included: the flare forms in the lens,
+//! before the baffle. The rig-ideal input skips all of this: its radiance is given.
 
 use std::sync::Arc;
 
@@ -18,6 +22,7 @@ use vilcap_scene::calibration::Channel;
 use vilcap_scene::calibration::DRIVE_LEVELS;
 
 use super::error::{invalid, RigError};
+use super::intercept::covered_share;
 use super::screen::{reflectance_at, ScreenFootprints};
 use super::vecm::inv_point;
 use super::world::RigWorld;
@@ -68,16 +73,20 @@ impl ScreenRadiance {
     }
 }
 
-/// G(p) for every pixel (0 off the screen).
+/// G(p) for every pixel (0 off the screen and where the projector's light is wholly
+/// intercepted; scaled by the share that is not, where it is partly).
 pub fn flat_field(world: &RigWorld, footprints: &ScreenFootprints) -> Vec<f64> {
+    let covered = covered_share(&world.projector.intercepted, footprints.width_px, footprints.height_px);
     footprints
         .pixels
         .iter()
-        .map(|f| match f {
+        .zip(&covered)
+        .map(|(f, c)| match f {
             Some(f) if f.full_area_m2 > 0.0 => {
                 let panel = &world.screen.panels[f.panel as usize];
                 let q = inv_point(&panel.world_from_panel, f.centre_m);
-                reflectance_at(&world.screen.reflectance, f.panel as usize, [q[0], q[1]]) * footprints.mean_full_area_m2 / f.full_area_m2
+                let g = reflectance_at(&world.screen.reflectance, f.panel as usize, [q[0], q[1]]) * footprints.mean_full_area_m2 / f.full_area_m2;
+                g * (1.0 - c)
             }
             _ => 0.0,
         })

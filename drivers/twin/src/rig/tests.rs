@@ -586,3 +586,67 @@ fn screen_radiance_tables_match_the_direct_formula() {
         }
     }
 }
+
+/// A baffle's intercepted pixels (the frame code's cells): their G is gone (halved where
+/// half covered), their light never reaches the screen, yet it is in the flare.
+#[test]
+fn intercepted_pixels_put_no_light_on_the_screen() {
+    use vilcap_scene::calibration::Channel;
+    let full = InterceptedRect { x0_px: 28.0, y0_px: 20.0, x1_px: 36.0, y1_px: 24.0 };
+    let edge = InterceptedRect { x0_px: 40.5, y0_px: 30.0, x1_px: 42.0, y1_px: 31.0 };
+    let blocked_world = |spreading: bool, flare: bool| {
+        let mut w = small_world();
+        w.screen.spreading.enabled = spreading;
+        w.projector.flare.enabled = flare;
+        w.projector.intercepted = vec![full, edge];
+        PreparedRig::new(w).unwrap()
+    };
+    let open = PreparedRig::new(small_world()).unwrap();
+    let rig = blocked_world(true, true);
+    let w = rig.footprints().width_px as usize;
+    let n = rig.footprints().pixels.len();
+    let wholly = |i: usize| ((28..36).contains(&(i % w)) && (20..24).contains(&(i / w))) || i == 30 * w + 41;
+    assert!(open.flat_field()[21 * w + 30] > 0.0 && open.flat_field()[30 * w + 40] > 0.0, "the cells are on the screen");
+    for (i, (g_open, g)) in open.flat_field().iter().zip(rig.flat_field()).enumerate() {
+        let want = if wholly(i) { 0.0 } else if i == 30 * w + 40 { 0.5 * g_open } else { *g_open };
+        assert_eq!(*g, want, "pixel ({}, {})", i % w, i / w);
+    }
+
+    // Without spreading, a wholly intercepted pixel's screen stays dark under white
+    // (its black leak is caught too).
+    let s = blocked_world(false, true).screen_radiance(&DriveFrame::Uniform([1.0; 3])).unwrap();
+    assert_eq!(s.radiance_rel[21 * w + 30], [0.0; 3]);
+    assert!(s.radiance_rel[19 * w + 30][1] > 0.0);
+
+    // Driving the intercepted pixels changes the screen only through the flare: not at
+    // all with the flare off (spreading on), by G k Δmean with it on.
+    let frame = |d: f64| DriveFrame::Image { width_px: w as u32, height_px: (n / w) as u32, drive_rgb: (0..n).map(|i| if wholly(i) { [d; 3] } else { [0.4, 0.5, 0.6] }).collect() };
+    let no_flare = blocked_world(true, false);
+    let (dark, lit) = (no_flare.screen_radiance(&frame(0.0)).unwrap(), no_flare.screen_radiance(&frame(1.0)).unwrap());
+    assert_eq!(dark.radiance_rel, lit.radiance_rel);
+    let flared = blocked_world(false, true);
+    let (dark, lit) = (flared.screen_radiance(&frame(0.0)).unwrap(), flared.screen_radiance(&frame(1.0)).unwrap());
+    let p = &flared.world().projector;
+    let m = p.mixing_camera_from_projector;
+    let ch = [Channel::Red, Channel::Green, Channel::Blue];
+    let light = |d: f64| -> [f64; 3] { std::array::from_fn(|r| (0..3).map(|c| m[r][c] * p.response.forward(ch[c], d)).sum()) };
+    let wholly_count = (0..n).filter(|i| wholly(*i)).count() as f64;
+    let dmean: [f64; 3] = std::array::from_fn(|c| wholly_count * (light(1.0)[c] - light(0.0)[c]) / n as f64);
+    let mut moved = 0;
+    for (i, (a, b)) in dark.radiance_rel.iter().zip(&lit.radiance_rel).enumerate() {
+        let g = flared.flat_field()[i];
+        for c in 0..3 {
+            let want = g * p.flare.fraction_rel * dmean[c];
+            assert!((b[c] - a[c] - want).abs() <= 1e-12 * a[c].max(1e-9), "pixel {i} channel {c}: {} vs {want}", b[c] - a[c]);
+            moved += usize::from(want > 0.0);
+        }
+    }
+    assert!(moved > 1000, "{moved}");
+}
+
+#[test]
+fn an_intercepted_rectangle_must_be_a_rectangle() {
+    let mut w = small_world();
+    w.projector.intercepted = vec![InterceptedRect { x0_px: 5.0, y0_px: 0.0, x1_px: 2.0, y1_px: 1.0 }];
+    assert_eq!(field_of(w.validate().unwrap_err()), "projector.intercepted[0]");
+}

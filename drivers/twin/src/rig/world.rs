@@ -11,6 +11,7 @@ use vilcap_scene::mesh::builtin::default_object;
 use vilcap_scene::mesh::Mesh;
 
 use super::error::{invalid, RigError};
+use super::intercept::InterceptedRect;
 use super::vecm::frame;
 use crate::geometry::Camera;
 
@@ -132,6 +133,10 @@ pub struct ProjectorConfig {
     pub black_enabled: bool,
     pub flare: Flare,
     pub body: Option<BoxOccluder>,
+    /// Pixels whose light a baffle catches before the screen (the frame code's cells,
+    /// onto the witness card; intercept.rs): their share of G is gone, their light is
+    /// still in the flare. Empty: every pixel reaches the screen.
+    pub intercepted: Vec<InterceptedRect>,
 }
 
 /// A rig camera: pinhole in W and its body.
@@ -255,6 +260,7 @@ impl RigWorld {
             black_enabled: true,
             flare: Flare { enabled: true, fraction_rel: 0.004 },
             body,
+            intercepted: Vec::new(),
         })
     }
 
@@ -313,6 +319,9 @@ impl RigWorld {
         }
         if !(p.flare.fraction_rel.is_finite() && p.flare.fraction_rel >= 0.0) {
             return Err(invalid("projector.flare.fraction_rel", p.flare.fraction_rel, "must be finite and ≥ 0"));
+        }
+        for (i, r) in p.intercepted.iter().enumerate() {
+            r.validate(&format!("projector.intercepted[{i}]"))?;
         }
         let boxes = p.body.iter().map(|b| ("projector.body".to_string(), b)).chain(self.cameras.iter().enumerate().filter_map(|(i, c)| c.body.as_ref().map(|b| (format!("cameras[{i}].body"), b))));
         for (name, b) in boxes {

@@ -120,6 +120,15 @@ impl SensorModel {
         self.dark_current_electrons_per_sec * exposure_secs.max(0.0) / self.effective_electrons_per_count()
     }
 
+    /// The noise of one photosite's charge, in electrons, for a mean of `photo_electrons`
+    /// over `exposure_secs`: photon shot noise, the dark current's shot noise and the
+    /// read noise, `√(e_photo + I_dark Δt + σ_read²)` (as `expose` draws them; the
+    /// quantisation's ~K/√12 and the full well's clip are left out).
+    pub fn noise_sigma_electrons(&self, photo_electrons: f64, exposure_secs: f64) -> f64 {
+        let dark = self.dark_current_electrons_per_sec * exposure_secs.max(0.0);
+        (photo_electrons.max(0.0) + dark + self.read_noise_electrons * self.read_noise_electrons).sqrt()
+    }
+
     /// True dark model: zero bias, the dark current in counts per second at this gain.
     pub fn dark_model(&self) -> DarkModel {
         DarkModel {

@@ -201,6 +201,8 @@ proptest! {
     fn weights_match_the_gls_reference((design, target, samples) in random_problem()) {
         let matrix = design.matrix(target.space()).unwrap();
         let lit: Vec<usize> = (0..design.frames.len()).filter(|&j| !design.frames[j].is_black()).collect();
+        // A design of black frames only separates nothing (and an empty matrix has no SVD).
+        prop_assume!(!lit.is_empty());
         let w_lit = DMatrix::from_fn(lit.len(), matrix.ncols(), |a, u| matrix[(lit[a], u)]);
         prop_assume!(w_lit.clone().svd(false, false).rank(1e-9) == matrix.ncols());
         let prediction = predict(&design, &target, &noise(), &samples).unwrap();

@@ -30,6 +30,7 @@ mod resolve;
 mod screen;
 mod sphere;
 mod values;
+mod witness;
 
 #[cfg(test)]
 mod tests;
@@ -46,6 +47,7 @@ pub use resolve::World;
 pub use screen::{ScreenPlane, ScreenShape, ScreenSpec};
 pub use sphere::{MirrorSphereSpec, SphereMaterial};
 pub use values::check_values;
+pub use witness::WitnessSpec;
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -71,4 +73,7 @@ pub struct WorldSpec {
     pub sphere: Option<MirrorSphereSpec>,
     #[serde(default)]
     pub light_paths: LightPaths,
+    /// The frame code's witness card; needed when the rig has `[sync]`.
+    #[serde(default)]
+    pub witness: Option<WitnessSpec>,
 }

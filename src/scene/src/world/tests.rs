@@ -159,7 +159,7 @@ fn refuses_a_sphere_overlapping_the_object_and_accepts_one_beside_it() {
     let text = format!("{TWIN}{}", SPHERE.replace("0.09", "0.05"));
     assert_eq!(
         message(resolve(&text, None)),
-        "twin/rig.toml:149:1: world.sphere.centre_board_m: the mirrored sphere (radius 0.025 m) overlaps the object's bounding sphere (centre [0.000, 0.000, 0.050] m, radius 0.043 m, board frame): centres 0.054 m apart, less than 0.068 m [contradiction]"
+        "twin/rig.toml:169:1: world.sphere.centre_board_m: the mirrored sphere (radius 0.025 m) overlaps the object's bounding sphere (centre [0.000, 0.000, 0.050] m, radius 0.043 m, board frame): centres 0.054 m apart, less than 0.068 m [contradiction]"
     );
     let world = resolve(&format!("{TWIN}{SPHERE}"), None).unwrap();
     assert_eq!(world.spec.sphere.unwrap().reflectance(), Some(SphereMaterial::ChromeSchlick { f0: [0.55; 3] }));
@@ -176,7 +176,7 @@ fn refuses_either_or_fields_given_twice_or_not_at_all() {
     );
     let text = format!("{TWIN}{}", SPHERE.replace("f0_fraction = [0.55, 0.55, 0.55]", "n_rel = [2.9, 2.9, 2.9]"));
     // k_rel is absent: the error points at its table.
-    assert_eq!(parse(&text).unwrap_err().to_string(), "twin/rig.toml:148:1: world.sphere.k_rel: give both n_rel and k_rel [missing-key]");
+    assert_eq!(parse(&text).unwrap_err().to_string(), "twin/rig.toml:168:1: world.sphere.k_rel: give both n_rel and k_rel [missing-key]");
 }
 
 #[test]

@@ -29,6 +29,13 @@ pub fn check_values(world: &WorldSpec, rig: &RigFile, text: &str, source: &str) 
     if world.light_paths.path_depth == 0 {
         return Err(c.err(K::InvalidValue, "world.light_paths", "path_depth", "0 renders nothing; 1 is direct lighting only"));
     }
+    match (&world.witness, &rig.sync) {
+        (Some(w), _) => c.positive("world.witness", "card_radiance_rel", &[w.card_radiance_rel])?,
+        (None, Some(_)) => {
+            return Err(c.err(K::MissingKey, "sync", "code_bits", "a twin rig with [sync] needs [world.witness]: the card the frame code lights"))
+        }
+        (None, None) => {}
+    }
     Ok(())
 }
 

@@ -42,3 +42,18 @@ fn saturation_count_follows_bit_depth() {
     assert_eq!(SensorModel { bit_depth: 16, ..SensorModel::reference() }.saturation_counts(), 65535);
     assert_eq!(SensorModel { bit_depth: 8, pedestal_counts: 4.0, ..SensorModel::reference() }.saturation_counts(), 255);
 }
+
+/// The stated σ (photon + dark + read) is the spread `expose` draws: 10⁵ photosites at
+/// 2 000 e, the quantisation's K²/12 taken out (the variance's own error is ≈ 0.5 %).
+#[test]
+fn noise_sigma_is_the_spread_of_exposed_photosites() {
+    use super::{flat, photons_for, variance};
+    let model = SensorModel::reference();
+    let t = 0.01;
+    let raw = model.expose(&flat(400, 250, photons_for(&model, 2000.0, t)), t, 11, 2).unwrap();
+    let k = model.effective_electrons_per_count();
+    let measured = (variance(&raw) * k * k - k * k / 12.0).sqrt();
+    let stated = model.noise_sigma_electrons(2000.0, t);
+    assert!((stated - (2000.0f64 + 20.0 * t + 25.0).sqrt()).abs() < 1e-12);
+    assert!((measured / stated - 1.0).abs() < 0.01, "measured {measured} e, stated {stated} e");
+}
