@@ -215,7 +215,7 @@ pub fn demux_fps(width: u32, height: u32, frames: u32) -> Result<f64, String> {
             samples: (0..width * height).map(|i| (vilcap_twin::hash::splitmix64(u64::from(i) ^ (u64::from(j) << 40)) % 4000) as u16).collect(),
         })
         .collect();
-    let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0 };
+    let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0, full_well_electrons: None };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut acc = PoseAccumulator::new(width, height, threads);
     let start = Instant::now();

@@ -30,6 +30,21 @@ pub struct PoseAccumulator {
 pub struct NoiseModel {
     pub electrons_per_count: f64,
     pub read_noise_electrons: f64,
+    /// Where the photosite clips, where known: at low gain a sensor's full well can
+    /// come before the converter's top code, and a clipped pixel then reads below it.
+    /// `None`: only the top code counts as saturated.
+    pub full_well_electrons: Option<f64>,
+}
+
+impl NoiseModel {
+    /// The lowest code a saturated photosite of this frame reads: the converter's top,
+    /// or the full well's code at the frame's gain where that comes first.
+    pub fn saturation_counts(&self, meta: &vilcap_api::FrameMeta) -> u16 {
+        let top = ((1u32 << meta.bit_depth.clamp(1, 16)) - 1) as f64;
+        let k = self.electrons_per_count / 10f64.powf(meta.gain_db / 20.0);
+        let full = self.full_well_electrons.map_or(f64::INFINITY, |fw| (fw / k + meta.pedestal_counts).round());
+        top.min(full).max(0.0) as u16
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +70,7 @@ struct FrameTables {
 }
 
 impl FrameTables {
-    fn new(weight: f64, dt: f64, k: f64, pedestal: f64, read_var_counts: f64, bit_depth: u32) -> FrameTables {
+    fn new(weight: f64, dt: f64, k: f64, pedestal: f64, read_var_counts: f64, bit_depth: u32, saturated: u16) -> FrameTables {
         let codes = 1usize << bit_depth.clamp(1, 16);
         let mut value = Vec::with_capacity(codes);
         let mut variance = Vec::with_capacity(codes);
@@ -65,7 +80,7 @@ impl FrameTables {
             let var_z = counts.max(0.0) / k + read_var_counts;
             variance.push((weight * weight * var_z / (dt * dt)) as f32);
         }
-        FrameTables { value, variance, saturated: (codes - 1) as u16, weighted: weight != 0.0 }
+        FrameTables { value, variance, saturated, weighted: weight != 0.0 }
     }
 }
 
@@ -111,6 +126,7 @@ impl PoseAccumulator {
             frame.meta.pedestal_counts,
             (noise.read_noise_electrons / k).powi(2),
             frame.meta.bit_depth,
+            noise.saturation_counts(&frame.meta),
         );
         let per_thread = self.sum.len().div_ceil(CHUNK_PIXELS).div_ceil(self.threads).max(1) * CHUNK_PIXELS;
         let tables = &tables;
@@ -197,7 +213,7 @@ mod tests {
     }
 
     fn run(threads: usize) -> PoseResult {
-        let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0 };
+        let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0, full_well_electrons: None };
         let (w, h) = (333, 101); // several chunks and a ragged last one
         let mut acc = PoseAccumulator::new(w, h, threads);
         for (j, weight) in [1.0, -1.0, 0.5].into_iter().enumerate() {
@@ -217,8 +233,24 @@ mod tests {
     }
 
     #[test]
+    fn a_pixel_clipped_at_full_well_below_the_top_code_is_invalid() {
+        // 8 000 e⁻ at 2 e⁻/count over a pedestal of 64 clip at code 4064 of 4095.
+        let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0, full_well_electrons: Some(8000.0) };
+        let mut f = frame(1, 4, 1);
+        f.meta.gain_db = 0.0;
+        f.samples = vec![4064, 4063, 100, 4095];
+        assert_eq!(noise.saturation_counts(&f.meta), 4064);
+        let mut acc = PoseAccumulator::new(4, 1, 1);
+        acc.add(&f, 1.0, noise).unwrap();
+        assert_eq!(acc.finish().valid, vec![0.0, 1.0, 1.0, 0.0]);
+        // At 12 dB the converter's top comes first.
+        f.meta.gain_db = 12.0;
+        assert_eq!(noise.saturation_counts(&f.meta), 4095);
+    }
+
+    #[test]
     fn black_subtraction_cancels_a_constant_signal() {
-        let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0 };
+        let noise = NoiseModel { electrons_per_count: 2.0, read_noise_electrons: 6.0, full_well_electrons: None };
         let f = frame(1, 10, 10);
         let mut acc = PoseAccumulator::new(10, 10, 2);
         acc.add(&f, 1.0, noise).unwrap();

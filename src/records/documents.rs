@@ -116,6 +116,7 @@ pub enum EventData {
         /// Relative to the run folder, when raw frames are kept.
         file: Option<String>,
         samples_sha256: String,
+        /// Saturated samples of the scene (the witness card left out).
         saturated_pixels: u64,
     },
     /// A grabbed frame not used: its frame code was not its pattern's (late, another

@@ -218,6 +218,9 @@ impl Session {
     fn from_setup(setup: SessionSetup, p: Progress) -> (Session, DeviceSet, Software, bool) {
         let physics = setup.rig.simulation.clone().unwrap_or_else(vilcap_sim::default_physics);
         let sync = crate::engine::frame_sync::FrameSync::from_rig(&setup.rig);
+        // A real camera's full well is the calibration's to measure; the simulators'
+        // is the physics they run on.
+        let full_well_electrons = (setup.dry_run || setup.rig.simulation.is_some()).then_some(physics.full_well_electrons);
         let s = Session {
             run: setup.run,
             plan: setup.plan,
@@ -238,6 +241,7 @@ impl Session {
             noise: NoiseModel {
                 electrons_per_count: physics.electrons_per_count,
                 read_noise_electrons: physics.read_noise_electrons,
+                full_well_electrons,
             },
             threads: setup.threads,
             composer: std::sync::Mutex::new(setup.composer),

@@ -97,8 +97,9 @@ impl Session {
                     .entry(camera.clone())
                     .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height, self.threads));
                 acc.add(&frame, weight, self.noise).map_err(StepError::Data)?;
-                let saturation = frame.saturation_counts();
-                let saturated_pixels = frame.samples.iter().filter(|z| **z >= saturation).count() as u64;
+                // The scene's saturated pixels: the witness card's lit cells may clip freely.
+                let roi = camera_mut(rig, camera)?.settings().roi;
+                let saturated_pixels = self.saturated_outside_card(camera, &frame, (roi.x, roi.y));
                 let file = if self.plan.keep_raw_frames {
                     let rel = self.run.frame_rel_path(pose.index, camera, *pattern);
                     self.write_raw_frame(&rel, &frame)?;
@@ -217,7 +218,7 @@ impl Session {
             Ok(Some(sync)) => sync.card_in_frame(camera, roi_origin),
             _ => None,
         };
-        let saturation = frame.saturation_counts();
+        let saturation = self.noise.saturation_counts(&frame.meta);
         let (w, channels) = (frame.meta.width as usize, frame.meta.pixel_format.channels());
         frame
             .samples
