@@ -26,6 +26,8 @@ pub struct TwinWorld {
     pub renderer: Arc<dyn SceneRenderer>,
     pub kinematics: PanTiltKinematics,
     pub vignetting_corner_fraction: Vec<f64>,
+    /// The projector lamp's warm-up and drift over the run.
+    pub lamp: vilcap_twin::devices::LampModel,
 }
 
 struct PanTiltPose {
@@ -64,6 +66,7 @@ pub fn build_twin_rig(
         let mut config = TwinCameraConfig::from_rig(spec, &physics, index, seed)?;
         config.threads = threads.max(1);
         config.vignetting_at_corner = world.vignetting_corner_fraction.get(index).copied().unwrap_or(0.0);
+        config.lamp = world.lamp;
         let camera = TwinCamera::new(config, pose.clone(), screen.clone(), world.renderer.clone(), clock.clone());
         camera_handles.push(SimCameraHandle(Arc::new(camera.handle())));
         twin_handles.push(camera.handle());

@@ -72,15 +72,32 @@ pub fn schedule_error_secs(plan: &Plan, rig: &LoadedRig, runs_root: &Path) -> Re
     }
     let docs = read_journal(&r.run.journal_path()).map_err(|e| e.to_string())?.docs;
     let mut committed_at = std::collections::BTreeMap::new();
+    // Frames grabbed again (late, or saturated and shortened) take time the plan does
+    // not have: per step, from the first rejected frame's start to the used one's, and
+    // the used frame's exposure against the planned one. The schedule is judged without it.
+    let mut first_rejected = std::collections::BTreeMap::new();
+    let mut unplanned_secs: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
     let mut worst: f64 = 0.0;
     for d in &docs {
         match d {
-            Document::Event(e) if matches!(e.data, EventData::PoseResult { .. }) => {
-                committed_at.insert(e.pose_index, e.timestamps.clock);
-            }
+            Document::Event(e) => match &e.data {
+                EventData::RejectedFrame { camera, pattern, exposure_start, .. } => {
+                    first_rejected.entry((e.pose_index, camera.clone(), *pattern)).or_insert(*exposure_start);
+                }
+                EventData::Frame { camera, pattern, exposure_start, exposure_secs, .. } => {
+                    if let Some(first) = first_rejected.remove(&(e.pose_index, camera.clone(), *pattern)) {
+                        let planned = plan.patterns.get(*pattern).map_or(0.0, |p| p.exposure_secs);
+                        *unplanned_secs.entry(e.pose_index).or_insert(0.0) += exposure_start.secs_since(first) + exposure_secs - planned;
+                    }
+                }
+                EventData::PoseResult { .. } => {
+                    committed_at.insert(e.pose_index, e.timestamps.clock);
+                }
+            },
             Document::Checkpoint(c) => {
                 let at = committed_at.get(&c.pose_index).ok_or("checkpoint without a pose result")?;
-                worst = worst.max((at.secs_f64() - c.planned_end.secs_f64()).abs());
+                let extra = unplanned_secs.get(&c.pose_index).copied().unwrap_or(0.0);
+                worst = worst.max((at.secs_f64() - extra - c.planned_end.secs_f64()).abs());
             }
             _ => {}
         }

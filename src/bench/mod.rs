@@ -9,6 +9,7 @@ pub mod engine;
 pub mod figure;
 pub mod illumination;
 pub mod illumination_multiplex;
+pub mod illumination_pose;
 pub mod illumination_rig;
 pub mod slf;
 pub mod slf_data;

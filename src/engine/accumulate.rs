@@ -159,6 +159,14 @@ impl PoseAccumulator {
         }
     }
 
+    /// Divide the result by `factor` (the lamp's brightness relative to the run's
+    /// reference): values by it, variances by its square.
+    pub fn divide_by(&mut self, factor: f64) {
+        let (v, var) = ((1.0 / factor) as f32, (1.0 / (factor * factor)) as f32);
+        self.sum.iter_mut().for_each(|s| *s *= v);
+        self.variance.iter_mut().for_each(|s| *s *= var);
+    }
+
     pub fn finish(self) -> PoseResult {
         // Partial sums per fixed chunk, added in chunk order.
         let mut valid_pixels = 0u64;

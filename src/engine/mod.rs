@@ -6,6 +6,7 @@ pub mod compose_hook;
 pub mod control;
 pub mod devices;
 pub mod frame_sync;
+pub mod lamp;
 pub mod latency;
 pub mod replay;
 pub mod session;

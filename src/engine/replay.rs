@@ -20,6 +20,9 @@ pub struct Progress {
     pub last_pan_tilt: Option<PanTiltPosition>,
     /// The exit status of the last session, where it closed its records.
     pub last_exit: Option<ExitStatus>,
+    /// Per camera, the lamp's reference from the committed poses' witness cards
+    /// (engine/lamp.rs), rebuilt pose by pose in commit order.
+    pub lamp: BTreeMap<String, crate::engine::lamp::LampTracker>,
 }
 
 impl Progress {
@@ -123,6 +126,11 @@ pub fn replay(run: &RunDir) -> Result<Replayed, ReplayError> {
             }
             Document::Event(e) => {
                 *p.events_per_stream.entry(e.stream.clone()).or_insert(0) += 1;
+                if let crate::records::EventData::PoseResult { camera, card_cell_rates_counts_per_sec: rates, .. } = &e.data {
+                    if !rates.is_empty() {
+                        p.lamp.entry(camera.clone()).or_default().factor(rates);
+                    }
+                }
             }
             Document::Checkpoint(c) => {
                 p.committed_poses.insert(c.pose_index);

@@ -46,6 +46,7 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
         grab_timeout_secs: file.grab_timeout_secs,
         projector_latency_secs: pr.latency_frames as f64 / pr.refresh_hz,
         readout_secs: cameras.iter().map(|(_, c)| c.readout_secs).collect(),
+        warmup_secs: pr.warmup_secs,
     };
     let park = View {
         pan_rad: pt.park_pan_deg.unwrap_or(0.0).to_radians(),

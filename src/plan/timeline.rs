@@ -17,8 +17,9 @@ pub struct Timeline {
 pub fn build_timeline(template: &PoseTemplate, patterns: &[Pattern], park: View, views: Vec<SegmentViews>) -> Timeline {
     // The places the unit may be after the previous pose's checkpoint.
     let mut from: Vec<View> = vec![park];
-    // Time the previous pose's checkpoint ends (0 before the first pose).
-    let mut cursor = ClockTime::ZERO;
+    // Time the previous pose's checkpoint ends (the projector's warm-up before the
+    // first pose).
+    let mut cursor = ClockTime::ZERO.plus_secs(template.warmup_secs);
     let mut index = 0usize;
     let mut segments = Vec::with_capacity(views.len());
     for seg in views {

@@ -86,6 +86,13 @@ pub struct PoseTemplate {
     pub projector_latency_secs: f64,
     /// Readout per camera, for the schedule, in `cameras` order.
     pub readout_secs: Vec<f64>,
+    /// The projector's warm-up before the first pose (the rig's `warmup_secs`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub warmup_secs: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

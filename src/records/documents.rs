@@ -147,6 +147,13 @@ pub enum EventData {
         valid_pixels: u64,
         /// Mean of `H` over valid pixels (counts per second), a quick health figure.
         mean_value: f64,
+        /// The witness card's cells in the pose's shortest-exposure frame (counts per
+        /// second; `None` for a dark or clipped cell): the lamp's brightness now
+        /// (engine/lamp.rs). Empty where there is no card.
+        card_cell_rates_counts_per_sec: Vec<Option<f64>>,
+        /// `H` was divided by this: the lamp's brightness relative to the run's first
+        /// pose with a card (1 for that pose; `None`: not corrected).
+        lamp_factor: Option<f64>,
         pixels_sha256: String,
     },
 }

@@ -50,6 +50,8 @@ pub fn pose_result_event(seq_num: u64, pose_index: usize, file: &str) -> Documen
             height: 2,
             valid_pixels: 4,
             mean_value: 1.0,
+            card_cell_rates_counts_per_sec: Vec::new(),
+            lamp_factor: None,
             pixels_sha256: "11".repeat(32),
         },
         timestamps: timestamps("2026-01-01T00:00:01.000Z"),

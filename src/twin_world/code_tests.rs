@@ -70,6 +70,7 @@ fn a_twin_camera_grab_reads_the_shown_code_and_a_late_one_the_previous_code() {
         renderer: twin_renderer_shared().clone(),
         kinematics: world.spec.pan_tilt.kinematics(),
         vignetting_corner_fraction: vec![world.spec.cameras["cam0"].vignetting_corner_fraction],
+        lamp: Default::default(),
     };
     let clock: Arc<dyn Clock> = Arc::new(VirtualClock::new());
     let (mut devices, handles) = crate::twin_devices::build_twin_rig(&rig.rig, 3, PanTiltPosition { pan_rad: 0.0, tilt_rad: 0.0 }, clock.clone(), &twin, 2).unwrap();
@@ -95,7 +96,7 @@ fn a_twin_camera_grab_reads_the_shown_code_and_a_late_one_the_previous_code() {
     // corner), dark ones show the black leak: every bit clears the rig's bound.
     assert!(reading.min_contrast() > sync.min_contrast_fraction, "{reading:?}");
     let (lit, dark) = (reading.cell_means_counts[0], reading.cell_means_counts[1]);
-    assert!(lit > 1000.0 && dark < 5.0, "{reading:?}");
+    assert!(lit > 300.0 && dark < 5.0, "{reading:?}");
     assert_eq!(check(&shown, 0xA5), CodeCheck::Shown);
 
     // The projector reports the flip, the screen changes 50 ms later: the grab between
@@ -130,7 +131,7 @@ fn the_uniform_shortcut_equals_the_pixel_path_with_the_code_on() {
     let view = r.code_light().unwrap().views[0].as_ref().unwrap();
     let at = |img: &Image<[f64; 3]>, cell: usize| img.get(view.cells[cell].x + 2, view.cells[cell].y + 2).unwrap();
     let (lit, dark) = (at(&shortcut, 1), at(&shortcut, 0));
-    assert!(lit[1] > 1.0 && dark[1] < 0.01, "card cells: lit {lit:?}, dark {dark:?}");
+    assert!(lit[1] > 0.3 && dark[1] < 0.01, "card cells: lit {lit:?}, dark {dark:?}");
     assert_eq!(at(&filtered, 1), lit);
 }
 

@@ -29,8 +29,10 @@
 //!   rig files that run on the twin state `path_depth = 1` with those switches off.
 //!   A mirror sphere on the board (`[world.sphere]`) is refused too: the renderer's
 //!   sphere is fixed in the rig frame.
-//! - Also not rendered yet: `lamp_drift_fraction_per_hour`, and of `[world.pan_tilt]`
-//!   only the kinematics are used (the board's pose from the plain pan/tilt's axis
+//! - The lamp (`lamp_warmup_secs`, `lamp_warmup_start_fraction`,
+//!   `lamp_drift_fraction_per_hour`) scales all the projector's light each camera sees
+//!   by its brightness at the exposure's clock time (vilcap-twin `devices::LampModel`).
+//! - Of `[world.pan_tilt]` only the kinematics are used (the board's pose from the plain pan/tilt's axis
 //!   angles, backlash included); its encoder step, vibration and settle are not.
 //!
 //! # Dry-run approximation: a decimated projector
@@ -107,7 +109,12 @@ pub fn twin_world(rig: &RigFile, world: &World, options: &TwinRenderOptions, thr
     let optics = |name: &str| world.spec.cameras.get(name);
     let vignetting = rig.cameras.iter().map(|c| optics(&c.name).map_or(0.0, |o| o.vignetting_corner_fraction)).collect();
     let kinematics = world.spec.pan_tilt.kinematics();
-    Ok(TwinWorld { renderer: std::sync::Arc::new(renderer), kinematics, vignetting_corner_fraction: vignetting })
+    let lamp = vilcap_twin::devices::LampModel {
+        start_fraction: world.spec.lamp_warmup_start_fraction,
+        warmup_secs: world.spec.lamp_warmup_secs,
+        drift_fraction_per_hour: world.spec.lamp_drift_fraction_per_hour,
+    };
+    Ok(TwinWorld { renderer: std::sync::Arc::new(renderer), kinematics, vignetting_corner_fraction: vignetting, lamp })
 }
 
 /// The twin's renderer for `rig` and its resolved `world` (`twin_world` without the

@@ -162,3 +162,86 @@ fn a_saturating_frame_is_grabbed_again_at_a_shorter_exposure() {
         }
     }
 }
+
+/// The two-pose plan on a copy of the sim rig whose lamp warms up from half brightness
+/// with a 4 s time constant over the run.
+fn warming_rig_plan(dir: &std::path::Path, warmup_secs: f64) -> (vilcap::plan::Plan, vilcap_scene::LoadedRig) {
+    let cal = dir.join("calibration").join("sim");
+    std::fs::create_dir_all(&cal).unwrap();
+    let repo = crate::support::repo_root().join("calibration").join("sim");
+    std::fs::copy(repo.join("calibration.toml"), cal.join("calibration.toml")).unwrap();
+    let rig = std::fs::read_to_string(repo.join("rig.toml")).unwrap();
+    assert!(rig.contains("\n[world]\n"));
+    let rig = rig.replacen("\n[world]\n", "\n[world]\nlamp_warmup_secs = 4.0\nlamp_warmup_start_fraction = 0.5\n", 1);
+    let rig = rig.replacen("latency_frames = 2\n", &format!("latency_frames = 2\nwarmup_secs = {warmup_secs:?}\n"), 1);
+    std::fs::write(cal.join("rig.toml"), rig).unwrap();
+    let path = dir.join("two-poses.toml");
+    std::fs::write(&path, crate::support::TWO_POSES).unwrap();
+    let seq = vilcap::plan::SequenceSource::load(&path).unwrap();
+    let opts = vilcap::plan::CompileOptions { dry_run: true, calibration_root: dir.join("calibration") };
+    let rig = vilcap::plan::resolve_rig(&seq, &opts).unwrap();
+    (vilcap::plan::compile(&seq, &rig, &opts).unwrap(), rig)
+}
+
+/// Per pose: the lamp factor `H` was divided by, and `H`'s mean.
+fn lamp_and_means(run: &RunDir) -> Vec<(Option<f64>, f64)> {
+    docs(run)
+        .iter()
+        .filter_map(|d| match d {
+            Document::Event(e) => match &e.data {
+                EventData::PoseResult { lamp_factor, mean_value, .. } => Some((*lamp_factor, *mean_value)),
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_witness_card_tracks_a_warming_lamp_and_the_poses_are_corrected_for_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (plan, rig) = two_poses_plan(tmp.path());
+    let steady = start_run(&plan, &rig, &tmp.path().join("steady"), true, late_once(Some(usize::MAX), 0.0)).unwrap();
+    let (wplan, wrig) = warming_rig_plan(&tmp.path().join("warming"), 0.0);
+    let warming = start_run(&wplan, &wrig, &tmp.path().join("warming-run"), true, late_once(Some(usize::MAX), 0.0)).unwrap();
+    assert_eq!((steady.outcome.exit, warming.outcome.exit), (ExitStatus::Done, ExitStatus::Done), "{} / {}", steady.outcome.reason, warming.outcome.reason);
+    let (s, w) = (lamp_and_means(&steady.run), lamp_and_means(&warming.run));
+    assert_eq!((s.len(), w.len()), (3, 3));
+    // The steady lamp: every factor 1 within the card's noise (8 lit cores of 4 × 4
+    // pixels at ~1000 e⁻ each: about 0.3 % a pose, 0.4 % for a ratio of two).
+    for (f, _) in &s {
+        assert!((f.expect("a card rate every pose") - 1.0).abs() < 0.015, "{s:?}");
+    }
+    // The warming lamp: pose 0 is the reference; later poses saw a brighter lamp.
+    assert_eq!(w[0].0, Some(1.0));
+    assert!(w[1].0.unwrap() > 1.1 && w[2].0.unwrap() > w[1].0.unwrap(), "{w:?}");
+    // Corrected, the poses keep the steady run's proportions (to the card's noise),
+    // though the warming lamp lit pose 0 far less.
+    for i in 1..3 {
+        let (rs, rw) = (s[i].1 / s[0].1, w[i].1 / w[0].1);
+        assert!((rw / rs - 1.0).abs() < 0.025, "pose {i}: steady ratio {rs}, warming ratio {rw} ({w:?})");
+    }
+    assert!(w[0].1 < 0.8 * s[0].1, "the warming lamp's first pose is dimmer: {} vs {}", w[0].1, s[0].1);
+}
+
+#[test]
+fn a_projector_warmed_up_before_the_first_pose_captures_as_a_steady_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (plan, rig) = two_poses_plan(tmp.path());
+    let steady = start_run(&plan, &rig, &tmp.path().join("steady"), true, late_once(Some(usize::MAX), 0.0)).unwrap();
+    // Five time constants of white first: the lamp is at 1 − 0.5 e⁻⁵ of full.
+    let (wplan, wrig) = warming_rig_plan(&tmp.path().join("warmed"), 20.0);
+    assert_eq!(wplan.template.warmup_secs, 20.0);
+    let first_start = |p: &vilcap::plan::Plan| match &p.segments[0] {
+        vilcap::plan::Segment::Fixed { poses } => poses[0].start.secs_f64(),
+        _ => unreachable!(),
+    };
+    assert!((first_start(&wplan) - first_start(&plan) - 20.0).abs() < 1e-9, "the poses start after the warm-up");
+    let warmed = start_run(&wplan, &wrig, &tmp.path().join("warmed-run"), true, late_once(Some(usize::MAX), 0.0)).unwrap();
+    assert_eq!(warmed.outcome.exit, ExitStatus::Done, "{}", warmed.outcome.reason);
+    let (s, w) = (lamp_and_means(&steady.run), lamp_and_means(&warmed.run));
+    for i in 0..3 {
+        assert!((w[i].0.unwrap() - 1.0).abs() < 0.015, "pose {i}: {w:?}");
+        assert!((w[i].1 / s[i].1 - 1.0).abs() < 0.02, "pose {i}: warmed {} vs steady {}", w[i].1, s[i].1);
+    }
+}

@@ -11,9 +11,15 @@ impl Session {
         rig: &mut ActiveRig,
         pose: &PlannedPose,
         accumulators: BTreeMap<String, PoseAccumulator>,
+        mut card_rates: BTreeMap<String, Vec<Option<f64>>>,
         mut events: Vec<EventDoc>,
     ) -> Flow<PoseEnd> {
         for (camera, mut acc) in accumulators {
+            let card_rates = card_rates.remove(&camera).unwrap_or_default();
+            let lamp_factor = self.lamp_factor(&camera, &card_rates);
+            if let Some(f) = lamp_factor {
+                acc.divide_by(f);
+            }
             if let Ok(Some(sync)) = &self.sync {
                 let roi = rig.cameras.iter().find(|c| c.info().name == camera).map(|c| c.settings().roi);
                 if let Some(card) = roi.and_then(|roi| sync.card_in_frame(&camera, (roi.x, roi.y))) {
@@ -47,6 +53,8 @@ impl Session {
                     height: result.height,
                     valid_pixels: result.valid_pixels,
                     mean_value: result.mean_value,
+                    card_cell_rates_counts_per_sec: card_rates,
+                    lamp_factor,
                     pixels_sha256: sha,
                 },
                 timestamps: EventTimestamps {

@@ -343,6 +343,12 @@ impl Session {
                 self.event(EngineEvent::Fault);
             }
         }
+        if self.machine.state() == EngineState::Running {
+            if let Err(e) = self.warm_up(&mut rig) {
+                self.reason = format!("warming the projector up: {e}");
+                self.event(EngineEvent::Fault);
+            }
+        }
         self.manifest(RunState::Running, None)?;
         if let Some(pb) = &self.progress {
             pb.set_length(self.plan.totals.poses as u64);

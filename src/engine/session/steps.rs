@@ -6,10 +6,11 @@ use super::*;
 impl Session {
     pub(super) fn run_pose(&mut self, rig: &mut ActiveRig, pose: &PlannedPose) -> Flow<PoseEnd> {
         let mut accumulators: BTreeMap<String, PoseAccumulator> = BTreeMap::new();
+        let mut card_rates: BTreeMap<String, Vec<Option<f64>>> = BTreeMap::new();
         let mut events: Vec<EventDoc> = Vec::new();
         let mut shown: Option<(usize, u64)> = None;
         for (step_index, step) in pose.steps.iter().enumerate() {
-            match self.run_step(rig, pose, step, &mut shown, &mut accumulators, &mut events) {
+            match self.run_step(rig, pose, step, &mut shown, &mut accumulators, &mut card_rates, &mut events) {
                 Ok(()) => {}
                 Err(StepError::Engine(e)) => return Err(e),
                 Err(StepError::Device(e)) if e.is_link_loss() || e.cause() == "device-reported" => {
@@ -28,7 +29,7 @@ impl Session {
                 return Ok(PoseEnd::Interrupted);
             }
             if matches!(step, Step::Checkpoint) {
-                return self.commit(rig, pose, accumulators, events);
+                return self.commit(rig, pose, accumulators, card_rates, events);
             }
         }
         Err(EngineError::Internal(format!("pose {} has no checkpoint step", pose.index)))
@@ -41,6 +42,7 @@ impl Session {
         step: &Step,
         shown: &mut Option<(usize, u64)>,
         accumulators: &mut BTreeMap<String, PoseAccumulator>,
+        card_rates: &mut BTreeMap<String, Vec<Option<f64>>>,
         events: &mut Vec<EventDoc>,
     ) -> Result<(), StepError> {
         match step {
@@ -100,6 +102,9 @@ impl Session {
                 // The scene's saturated pixels: the witness card's lit cells may clip freely.
                 let roi = camera_mut(rig, camera)?.settings().roi;
                 let saturated_pixels = self.saturated_outside_card(camera, &frame, (roi.x, roi.y));
+                if Some(*pattern) == self.lamp_reference_pattern() {
+                    card_rates.insert(camera.clone(), self.card_rates(camera, &frame, (roi.x, roi.y), frame_code));
+                }
                 let file = if self.plan.keep_raw_frames {
                     let rel = self.run.frame_rel_path(pose.index, camera, *pattern);
                     self.write_raw_frame(&rel, &frame)?;

@@ -48,6 +48,22 @@ impl Session {
         Ok(Ok(()))
     }
 
+    /// Show white for the rig's warm-up time before the first pose, so the lamp is warm
+    /// (the plan starts its poses that much later; the witness card then tracks what is
+    /// left of the warm-up and the lamp's drift, engine/lamp.rs).
+    pub(super) fn warm_up(&mut self, rig: &mut ActiveRig) -> Result<(), DeviceError> {
+        let secs = self.plan.template.warmup_secs;
+        if secs <= 0.0 {
+            return Ok(());
+        }
+        let (width, height) = rig.projector.resolution();
+        tracing::info!("warming the projector up: white for {secs} s");
+        let white = vilcap_api::ProjectorFrame { frame_code: 0, width, height, content: FrameContent::Uniform([1.0; 3]) };
+        rig.projector.show(&white)?;
+        self.clock.sleep_secs(secs);
+        rig.projector.blank().map(|_| ())
+    }
+
     /// Whether `frame` shows the code it should; `None` where frames are not checked.
     pub(super) fn verdict(&self, camera: &str, frame: &Frame, roi_origin: (u32, u32), frame_code: u64) -> Result<Option<FrameVerdict>, StepError> {
         match &self.sync {
@@ -55,6 +71,29 @@ impl Session {
             Ok(None) => Ok(None),
             Err(e) => Err(StepError::Data(format!("the rig's frame code: {e}"))),
         }
+    }
+
+    /// The pattern whose frames track the lamp (engine/lamp.rs): the shortest
+    /// exposure's; none without a witness card.
+    pub(super) fn lamp_reference_pattern(&self) -> Option<usize> {
+        if !matches!(self.sync, Ok(Some(_))) {
+            return None;
+        }
+        (0..self.plan.patterns.len()).min_by(|a, b| self.plan.patterns[*a].exposure_secs.total_cmp(&self.plan.patterns[*b].exposure_secs))
+    }
+
+    /// The witness card's cell rates in a frame (engine/lamp.rs).
+    pub(super) fn card_rates(&self, camera: &str, frame: &Frame, roi_origin: (u32, u32), frame_code: u64) -> Vec<Option<f64>> {
+        let Ok(Some(sync)) = &self.sync else { return Vec::new() };
+        crate::engine::lamp::card_cell_rates(sync, camera, frame, roi_origin, frame_code, self.noise.saturation_counts(&frame.meta)).unwrap_or_default()
+    }
+
+    /// The lamp's brightness for this pose relative to the run's reference.
+    pub(super) fn lamp_factor(&mut self, camera: &str, rates: &[Option<f64>]) -> Option<f64> {
+        if rates.is_empty() {
+            return None;
+        }
+        self.p.lamp.entry(camera.to_string()).or_default().factor(rates)
     }
 
     pub(super) fn max_regrabs(&self) -> u32 {

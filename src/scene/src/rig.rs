@@ -14,6 +14,10 @@ use std::path::{Path, PathBuf};
 
 pub const RIG_FORMAT_VERSION: u32 = 1;
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigFile {
@@ -117,6 +121,10 @@ pub struct ProjectorSpec {
     pub refresh_hz: f64,
     /// Refresh periods from submission to light on the screen.
     pub latency_frames: u32,
+    /// How long the projector shows white before the first pose of a run, so its lamp
+    /// is warm (0: no warm-up). The plan starts its poses this much later.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub warmup_secs: f64,
     #[serde(default)]
     pub monitor: Option<String>,
 }
@@ -233,6 +241,9 @@ impl RigFile {
         let pr = &self.projector;
         if pr.width_px == 0 || pr.height_px == 0 || pr.refresh_hz.is_nan() || pr.refresh_hz <= 0.0 {
             return Err(fault(InputErrorKind::InvalidValue, "projector", "width_px", "resolution and refresh must be positive".into()));
+        }
+        if !(pr.warmup_secs.is_finite() && pr.warmup_secs >= 0.0) {
+            return Err(fault(InputErrorKind::InvalidValue, "projector", "warmup_secs", format!("{} s must be zero or positive", pr.warmup_secs)));
         }
         if self.cameras.is_empty() {
             return Err(InputError::new(InputErrorKind::MissingKey, source, "a rig needs at least one [[cameras]] entry").field("cameras"));

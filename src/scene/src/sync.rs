@@ -174,7 +174,7 @@ mod tests {
 
     #[test]
     fn a_twin_rig_with_sync_needs_its_witness_card() {
-        let e = parse(|t| t.replace("[world.witness]\ncard_radiance_rel = 1.5", "")).unwrap_err();
+        let e = parse(|t| t.replace("[world.witness]\ncard_radiance_rel = 0.5", "")).unwrap_err();
         assert!(e.reason.contains("[world.witness]"), "{e}");
     }
 }

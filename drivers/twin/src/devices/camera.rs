@@ -4,7 +4,7 @@
 //! A grab: `t0 = now`; the board's pose at mid-exposure; what the screen showed over
 //! `[t0, t0 + Δt]` (a pattern change inside the exposure mixes both by time, which is
 //! what a late frame looks like); radiance → photosite rate (× the white signal, × the
-//! flat field `V(u)`, + room light), mosaicked for a Bayer sensor or averaged over the
+//! flat field `V(u)`, × the lamp's brightness, + room light), mosaicked for a Bayer sensor or averaged over the
 //! channels for a mono one; electrons, noise and counts with a seed from the run seed,
 //! the camera's name and `t0`; then the clock sleeps the exposure and the readout.
 
@@ -41,6 +41,9 @@ pub struct TwinCameraConfig {
     pub white_signal_electrons_per_sec: f64,
     /// `1 − V` at the image corners (vignetting), falling off with the squared radius.
     pub vignetting_at_corner: f64,
+    /// The projector lamp's brightness over the run (warm-up, drift): it scales all the
+    /// projector's light this camera sees.
+    pub lamp: super::lamp::LampModel,
     /// The run seed: every noise draw derives from it and the exposure's clock time.
     pub run_seed: u64,
     /// Worker threads for the sensor (the result does not depend on it).
@@ -97,6 +100,7 @@ impl TwinCameraConfig {
             sensor,
             white_signal_electrons_per_sec: physics.white_signal_electrons_per_sec,
             vignetting_at_corner: 0.0,
+            lamp: super::lamp::LampModel::default(),
             run_seed,
             threads: 1,
         })
@@ -196,6 +200,9 @@ impl TwinCamera {
         let n = (self.config.width_px * self.config.height_px) as usize;
         let mut sum = vec![[0.0f64; 3]; n];
         let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        // All of it is the projector's light: the lamp's brightness over the exposure
+        // scales it (warm-up and drift are far slower than an exposure).
+        let lamp = self.config.lamp.mean_over(start, exposure_secs);
         for interval in &intervals {
             let frame = interval.frame.as_deref();
             let image = cache
@@ -211,9 +218,10 @@ impl TwinCamera {
                     message: format!("twin render is {}x{}, the sensor {}x{}", image.width(), image.height(), self.config.width_px, self.config.height_px),
                 });
             }
+            let share = interval.fraction * lamp;
             for (s, p) in sum.iter_mut().zip(image.pixels()) {
                 for c in 0..3 {
-                    s[c] += interval.fraction * p[c];
+                    s[c] += share * p[c];
                 }
             }
         }

@@ -21,6 +21,7 @@
 
 mod camera;
 mod faults;
+mod lamp;
 mod projector;
 mod render_cache;
 mod scene;
@@ -31,6 +32,7 @@ mod tests;
 
 pub use camera::{TwinCamera, TwinCameraConfig, TwinCameraState};
 pub use faults::{CameraFaults, TwinCameraHandle};
+pub use lamp::LampModel;
 pub use projector::{TwinProjector, TwinProjectorHandle};
 pub use scene::{BoardPoseSource, FixedPose, RenderRequest, SceneRenderer};
 pub use screen_timeline::{ScreenInterval, ScreenTimeline};

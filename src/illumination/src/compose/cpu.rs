@@ -46,9 +46,11 @@ fn check(screen: &ScreenPixels, setup: &ComposeSetup, mips: &ProbeMips, mask: Op
     Ok(())
 }
 
-/// `q` in projector primaries for pixel `i`, or `None` where it shows nothing (masked,
-/// off the screen, no flat-field gain).
-fn pixel_value(i: usize, screen: &ScreenPixels, setup: &ComposeSetup, pose: &FramePose, mips: &ProbeMips, mask: Option<&[u8]>) -> Option<[f32; 3]> {
+/// The prefiltered probe value pixel `i` shows (probe RGB, averaged over the pixel's
+/// solid angle at the object), or `None` where it shows nothing (masked, off the
+/// screen, no flat-field gain). The screen radiance it stands for, the rig-ideal
+/// light of that pixel, is `S_l · C` times it.
+pub fn pixel_probe_value(i: usize, screen: &ScreenPixels, pose: &FramePose, mips: &ProbeMips, mask: Option<&[u8]>) -> Option<[f32; 3]> {
     if mask.is_some_and(|m| m[i] == 0) {
         return None;
     }
@@ -67,9 +69,14 @@ fn pixel_value(i: usize, screen: &ScreenPixels, setup: &ComposeSetup, pose: &Fra
     let m = &pose.probe_from_world;
     let d = [0, 1, 2].map(|k| m[k][0] * rn[0] + m[k][1] * rn[1] + m[k][2] * rn[2]);
     let (u, v) = latlong_uv_f32(d);
-    let value = mips.sample(u, v, pixel_sr);
+    Some(mips.sample(u, v, pixel_sr))
+}
+
+/// `q` in projector primaries for pixel `i`, or `None` where it shows nothing.
+fn pixel_value(i: usize, screen: &ScreenPixels, setup: &ComposeSetup, pose: &FramePose, mips: &ProbeMips, mask: Option<&[u8]>) -> Option<[f32; 3]> {
+    let value = pixel_probe_value(i, screen, pose, mips, mask)?;
     let c = &setup.regions[screen.region[i] as usize].primaries_from_probe;
-    let inv_gain = 1.0 / gain;
+    let inv_gain = 1.0 / screen.gain[i];
     Some([0, 1, 2].map(|k| (c[k][0] * value[0] + c[k][1] * value[1] + c[k][2] * value[2]) * inv_gain))
 }
 

@@ -22,7 +22,7 @@ mod tests;
 
 pub use centred_screen::centred_screen;
 pub use compare::max_error_steps;
-pub use cpu::{compose_frame, level_occupancy, ComposedFrame, LevelOccupancy};
+pub use cpu::{compose_frame, level_occupancy, pixel_probe_value, ComposedFrame, LevelOccupancy};
 pub use direction::{latlong_uv_f32, row_solid_angle_sr_f32};
 pub use frame::{ComposeError, ComposeSetup, FramePose, RegionColour};
 pub use mips::{MipLevel, ProbeMips};

@@ -52,6 +52,10 @@ pub use witness::WitnessSpec;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+fn full_brightness() -> f64 {
+    1.0
+}
+
 /// `[world]` and its tables.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,6 +63,12 @@ pub struct WorldSpec {
     /// The lamp dims by this fraction of its brightness per hour of capture (≥ 0).
     #[serde(default)]
     pub lamp_drift_fraction_per_hour: f64,
+    /// The lamp's warm-up time constant from the start of the run (0: none).
+    #[serde(default)]
+    pub lamp_warmup_secs: f64,
+    /// The share of its full brightness the lamp gives at the start of the run.
+    #[serde(default = "full_brightness")]
+    pub lamp_warmup_start_fraction: f64,
     pub screen: ScreenSpec,
     pub projector: ProjectorPhysics,
     /// Optics per camera, keyed by the camera's `name` in `[[cameras]]`; every rig

@@ -19,6 +19,10 @@ const PASSIVE: &str = "a passive surface reflects at most the light it receives"
 pub fn check_values(world: &WorldSpec, rig: &RigFile, text: &str, source: &str) -> Result<(), InputError> {
     let c = Checker { text, source };
     c.non_negative("world", "lamp_drift_fraction_per_hour", &[world.lamp_drift_fraction_per_hour])?;
+    c.non_negative("world", "lamp_warmup_secs", &[world.lamp_warmup_secs])?;
+    if !(world.lamp_warmup_start_fraction > 0.0 && world.lamp_warmup_start_fraction <= 1.0) {
+        return Err(c.err(K::InvalidValue, "world", "lamp_warmup_start_fraction", format!("{} is not in (0, 1]", world.lamp_warmup_start_fraction)));
+    }
     screen(&c, world)?;
     projector(&c, world)?;
     cameras(&c, world, rig)?;
