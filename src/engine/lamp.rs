@@ -8,7 +8,7 @@
 //! least likely to clip the card); a card with a clipped pixel in a lit cell gives no
 //! rate, and that pose is not corrected.
 
-use vilcap_api::{Frame, PixelRect};
+use vilcap_api::{cell_core_samples, Frame};
 
 use super::frame_sync::FrameSync;
 
@@ -18,34 +18,15 @@ use super::frame_sync::FrameSync;
 /// the card is outside the frame.
 pub fn card_cell_rates(sync: &FrameSync, camera: &str, frame: &Frame, roi_origin: (u32, u32), frame_code: u64, saturation_counts: u16) -> Option<Vec<Option<f64>>> {
     let view = sync.views.get(camera)?;
-    let (w, h) = (frame.meta.width, frame.meta.height);
-    let channels = frame.meta.pixel_format.channels();
     if frame.meta.exposure_secs <= 0.0 {
         return None;
     }
     let drives = sync.layout.cell_drives(frame_code);
     let mut rates = Vec::with_capacity(view.cells.len());
     for (cell, drive) in view.cells.iter().zip(drives) {
-        let core = cell.core();
-        let local = PixelRect { x: core.x.checked_sub(roi_origin.0)?, y: core.y.checked_sub(roi_origin.1)?, ..core };
-        if !local.fits(w, h) {
-            return None;
-        }
-        if drive <= 0.0 {
-            rates.push(None);
-            continue;
-        }
-        let (mut sum, mut n, mut clipped) = (0u64, 0u64, false);
-        for y in local.y..local.y + local.height {
-            let row = (y as usize * w as usize + local.x as usize) * channels;
-            for z in &frame.samples[row..row + local.width as usize * channels] {
-                clipped |= *z >= saturation_counts;
-                sum += u64::from(*z);
-                n += 1;
-            }
-        }
-        let rate = (sum as f64 / n as f64 - frame.meta.pedestal_counts) / frame.meta.exposure_secs;
-        rates.push((!clipped && rate > 0.0).then_some(rate));
+        let core = cell_core_samples(frame, cell, roi_origin).ok()?;
+        let rate = (core.mean - frame.meta.pedestal_counts) / frame.meta.exposure_secs;
+        rates.push((drive > 0.0 && core.max < saturation_counts && rate > 0.0).then_some(rate));
     }
     Some(rates)
 }

@@ -218,6 +218,44 @@ impl CodeReading {
     }
 }
 
+/// The samples of a card cell's core (`PixelRect::core`) in a frame: their mean,
+/// variance, largest value and count.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreSamples {
+    pub mean: f64,
+    pub variance: f64,
+    pub max: u16,
+    pub count: u64,
+}
+
+/// A cell's core in `frame`, whose first pixel sits at `roi_origin` on the sensor (the
+/// cell is in sensor pixels); every channel of a pixel counts.
+pub fn cell_core_samples(frame: &Frame, cell: &PixelRect, roi_origin: (u32, u32)) -> Result<CoreSamples, String> {
+    let (w, h) = (frame.meta.width, frame.meta.height);
+    let channels = frame.meta.pixel_format.channels();
+    let core = cell.core();
+    let (Some(x0), Some(y0)) = (core.x.checked_sub(roi_origin.0), core.y.checked_sub(roi_origin.1)) else {
+        return Err(format!("{cell:?} is outside the frame's region of interest"));
+    };
+    let local = PixelRect { x: x0, y: y0, ..core };
+    if !local.fits(w, h) {
+        return Err(format!("{cell:?} is outside the {w} × {h} frame"));
+    }
+    let (mut sum, mut sum_sq, mut max) = (0f64, 0f64, 0u16);
+    for y in local.y..local.y + local.height {
+        let row = (y as usize * w as usize + local.x as usize) * channels;
+        for z in &frame.samples[row..row + local.width as usize * channels] {
+            let v = *z as f64;
+            sum += v;
+            sum_sq += v * v;
+            max = max.max(*z);
+        }
+    }
+    let count = local.area_px() * channels as u64;
+    let mean = sum / count as f64;
+    Ok(CoreSamples { mean, variance: (sum_sq / count as f64 - mean * mean).max(0.0), max, count })
+}
+
 /// The span from the darkest to the brightest cell must exceed the worst cell mean's
 /// standard error this many times (and half a count, for noise-free frames) to read.
 const MIN_SPAN_STANDARD_ERRORS: f64 = 20.0;
@@ -235,28 +273,9 @@ pub fn read_code(frame: &Frame, view: &CodeView, roi_origin: (u32, u32)) -> Resu
     let mut means = Vec::with_capacity(view.cells.len());
     let mut worst_standard_error = 0.0f64;
     for (i, cell) in view.cells.iter().enumerate() {
-        let core = cell.core();
-        let (Some(x0), Some(y0)) = (core.x.checked_sub(roi_origin.0), core.y.checked_sub(roi_origin.1)) else {
-            return Err(format!("code cell {i} ({cell:?}) is outside the frame's region of interest"));
-        };
-        let local = PixelRect { x: x0, y: y0, ..core };
-        if !local.fits(w, h) {
-            return Err(format!("code cell {i} ({cell:?}) is outside the {w} × {h} frame"));
-        }
-        let (mut sum, mut sum_sq) = (0f64, 0f64);
-        for y in local.y..local.y + local.height {
-            let row = (y as usize * w as usize + local.x as usize) * channels;
-            for z in &frame.samples[row..row + local.width as usize * channels] {
-                let z = *z as f64;
-                sum += z;
-                sum_sq += z * z;
-            }
-        }
-        let n = (local.area_px() * channels as u64) as f64;
-        let mean = sum / n;
-        let variance = (sum_sq / n - mean * mean).max(0.0);
-        worst_standard_error = worst_standard_error.max((variance / n).sqrt());
-        means.push((mean - pedestal).max(0.0));
+        let core = cell_core_samples(frame, cell, roi_origin).map_err(|e| format!("code cell {i}: {e}"))?;
+        worst_standard_error = worst_standard_error.max((core.variance / core.count as f64).sqrt());
+        means.push((core.mean - pedestal).max(0.0));
     }
     // Each bit as its brighter cell's height above the card's darkest cell, and how
     // much of that its darker cell reaches: neither the projector's black level nor a

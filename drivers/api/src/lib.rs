@@ -23,7 +23,7 @@ pub use camera::{Camera, CameraRead, CameraSettings, Roi};
 pub use clock::{Clock, ClockTime, VirtualClock, WallClock};
 pub use error::{DeviceError, DeviceResult};
 pub use frame::{Frame, FrameMeta, PixelFormat};
-pub use frame_code::{read_code, CodeCheck, CodeReading, CodeView, FrameCodeError, FrameCodeLayout, PixelRect};
+pub use frame_code::{cell_core_samples, read_code, CodeCheck, CodeReading, CodeView, FrameCodeError, FrameCodeLayout, PixelRect};
 pub use noise_seed::noise_seed;
 pub use lifecycle::{Active, DeviceInfo, Inactive, Lifecycle, LifecycleState, TransitionFailed, Unconfigured};
 pub use pan_tilt::{move_duration_secs, trapezoid_duration_secs, trapezoid_position_rad, AxisLimits, MotionStatus, MoveCommand, PanTilt, PanTiltLimits, PanTiltPosition, PanTiltRead};
