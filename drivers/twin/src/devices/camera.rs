@@ -54,11 +54,7 @@ impl TwinCameraConfig {
     /// `V(u)` at sensor pixel (col, row): `1 − vignetting_at_corner · r² / r²_corner`,
     /// r from the sensor's centre.
     pub fn flat_field_at(&self, col: u32, row: u32) -> f64 {
-        let (w, h) = (self.width_px as f64, self.height_px as f64);
-        let corner_r2 = ((w - 1.0) / 2.0).powi(2) + ((h - 1.0) / 2.0).powi(2);
-        let dx = col as f64 - (w - 1.0) / 2.0;
-        let dy = row as f64 - (h - 1.0) / 2.0;
-        1.0 - self.vignetting_at_corner * (dx * dx + dy * dy) / corner_r2.max(1e-12)
+        crate::sensor::radial_flat_field(self.vignetting_at_corner, self.width_px, self.height_px, col, row)
     }
 
     /// From a rig file's camera and its simulation physics.

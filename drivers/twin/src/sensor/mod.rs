@@ -22,6 +22,7 @@ mod model;
 mod noise_check;
 mod response;
 mod seed;
+mod vignetting;
 
 #[cfg(test)]
 mod tests;
@@ -37,6 +38,7 @@ pub use noise_check::{
 };
 pub use response::Response;
 pub use seed::{block_rng, exposure_seed};
+pub use vignetting::radial_flat_field;
 
 /// RGGB mosaic of an RGB irradiance image (see `BayerPattern::mosaic`).
 pub fn mosaic(rgb_irradiance: &Image<[f64; 3]>) -> Result<Image<f64>, SensorError> {

@@ -28,16 +28,14 @@ impl TargetShot {
         if !(self.vignetting_at_corner.is_finite() && (0.0..1.0).contains(&self.vignetting_at_corner)) {
             return Err(parameter("vignetting_at_corner", self.vignetting_at_corner, "must lie in [0, 1)"));
         }
-        let (w, h) = (reflectance.width() as f64, reflectance.height() as f64);
-        let (cx, cy) = ((w - 1.0) / 2.0, (h - 1.0) / 2.0);
-        let corner_r2 = (cx * cx + cy * cy).max(1e-12);
+        let (w, h) = (reflectance.width(), reflectance.height());
         let out = reflectance
             .pixels()
             .iter()
             .enumerate()
             .map(|(k, r)| {
-                let (dx, dy) = ((k % reflectance.width() as usize) as f64 - cx, (k / reflectance.width() as usize) as f64 - cy);
-                r * (1.0 - self.vignetting_at_corner * (dx * dx + dy * dy) / corner_r2) * self.white_photons_per_sec
+                let (col, row) = ((k % w as usize) as u32, (k / w as usize) as u32);
+                r * crate::sensor::radial_flat_field(self.vignetting_at_corner, w, h, col, row) * self.white_photons_per_sec
             })
             .collect();
         Ok(Image::new(reflectance.width(), reflectance.height(), out)?)
