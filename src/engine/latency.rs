@@ -42,13 +42,19 @@ pub enum LatencyError {
     Sync(String),
 }
 
-/// Show `trials` black frames with successive codes and watch `rig.cameras[0]` for each
-/// (at a short exposure, a quarter of a refresh where the camera allows it). The
-/// camera's exposure is restored afterwards.
-pub fn measure_latency(rig: &mut ActiveRig, sync: &FrameSync, clock: &Arc<dyn Clock>, trials: usize, timeout_secs: f64) -> Result<LatencyMeasurement, LatencyError> {
+/// The driver of still cameras, whose frames come when a person or a tether takes a
+/// photo: no stream to time a projector with.
+const STILL_DRIVER: &str = "still";
+
+/// Show `trials` black frames with successive codes and watch the rig's first
+/// streaming camera for each (at a short exposure, a quarter of a refresh where the
+/// camera allows it). The camera's exposure is restored afterwards. `None` when every
+/// camera is a still camera.
+pub fn measure_latency(rig: &mut ActiveRig, sync: &FrameSync, clock: &Arc<dyn Clock>, trials: usize, timeout_secs: f64) -> Result<Option<LatencyMeasurement>, LatencyError> {
     let (width, height) = rig.projector.resolution();
     let refresh_hz = rig.projector.refresh_hz();
-    let camera = rig.cameras.first_mut().ok_or_else(|| LatencyError::Sync("the rig has no camera to measure the latency with".into()))?;
+    let Some(index) = rig.cameras.iter().position(|c| c.info().driver != STILL_DRIVER) else { return Ok(None) };
+    let camera = &mut rig.cameras[index];
     let name = camera.info().name;
     let before = camera.settings();
     let (lo, hi) = camera.exposure_range_secs();
@@ -62,7 +68,7 @@ pub fn measure_latency(rig: &mut ActiveRig, sync: &FrameSync, clock: &Arc<dyn Cl
             let frame = ProjectorFrame { frame_code: trial + 1, width, height, content: FrameContent::Uniform([0.0; 3]) };
             let submitted = clock.now();
             rig.projector.show(&frame)?;
-            let camera = &mut rig.cameras[0];
+            let camera = &mut rig.cameras[index];
             let mut lower = None;
             let mut seen = None;
             for _ in 0..MAX_GRABS_PER_TRIAL {
@@ -86,8 +92,8 @@ pub fn measure_latency(rig: &mut ActiveRig, sync: &FrameSync, clock: &Arc<dyn Cl
         }
         Ok(())
     })();
-    let restored = rig.cameras[0].set_exposure_secs(before.exposure_secs);
+    let restored = rig.cameras[index].set_exposure_secs(before.exposure_secs);
     result?;
     restored?;
-    Ok(out)
+    Ok(Some(out))
 }

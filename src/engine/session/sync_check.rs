@@ -23,7 +23,11 @@ impl Session {
             Ok(Some(sync)) => sync.clone(),
         };
         let m = match measure_latency(rig, &sync, &self.clock, LATENCY_TRIALS, self.plan.template.grab_timeout_secs) {
-            Ok(m) => m,
+            Ok(Some(m)) => m,
+            Ok(None) => {
+                tracing::info!("every camera is a still camera: the projector's latency is not measured");
+                return Ok(Ok(()));
+            }
             Err(e) => return Ok(Err(format!("measuring the projector's latency: {e}"))),
         };
         let planned_secs = self.plan.template.projector_latency_secs;
