@@ -15,6 +15,8 @@ struct PoseRow {
     clock_end_secs: f64,
     planned_end_secs: f64,
     mean_value: f64,
+    /// What `H` was divided by for the lamp (engine/lamp.rs), where it was.
+    lamp_factor: Option<f64>,
 }
 
 pub fn run(args: &ReportArgs) -> Result<ExitCode> {
@@ -38,14 +40,16 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
                     clock_end_secs: 0.0,
                     planned_end_secs: 0.0,
                     mean_value: 0.0,
+                    lamp_factor: None,
                 });
                 match &e.data {
                     EventData::Frame { saturated_pixels, .. } => {
                         row.frames += 1;
                         row.saturated += saturated_pixels;
                     }
-                    EventData::PoseResult { mean_value, .. } => {
+                    EventData::PoseResult { mean_value, lamp_factor, .. } => {
                         row.mean_value = *mean_value;
+                        row.lamp_factor = *lamp_factor;
                         row.clock_end_secs = e.timestamps.clock.secs_f64();
                     }
                     EventData::RejectedFrame { camera, pattern, verdict, expected_code, seen_code, min_contrast, .. } => problems.push(format!(
@@ -88,11 +92,12 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     if journal.torn_tail || journal.committed_docs < journal.docs.len() {
         println!("WARNING: the journal has an uncommitted tail; run `vilcap recover` on it");
     }
-    println!("{:>5} {:>7} {:>10} {:>12} {:>12} {:>14}", "pose", "frames", "saturated", "clock_end_s", "planned_s", "mean_H_cps");
+    println!("{:>5} {:>7} {:>10} {:>12} {:>12} {:>14} {:>8}", "pose", "frames", "saturated", "clock_end_s", "planned_s", "mean_H_cps", "lamp");
     for r in rows.values() {
+        let lamp = r.lamp_factor.map_or_else(|| "-".to_string(), |f| format!("{f:.4}"));
         println!(
-            "{:>5} {:>7} {:>10} {:>12.3} {:>12.3} {:>14.1}",
-            r.index, r.frames, r.saturated, r.clock_end_secs, r.planned_end_secs, r.mean_value
+            "{:>5} {:>7} {:>10} {:>12.3} {:>12.3} {:>14.1} {:>8}",
+            r.index, r.frames, r.saturated, r.clock_end_secs, r.planned_end_secs, r.mean_value, lamp
         );
     }
     println!("events and errors:");

@@ -18,6 +18,10 @@ fn a_report_of_the_demo_dry_run_counts_every_pose_and_frame_and_writes_its_plots
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("poses 12/12, frames 60/60"), "{text}");
     assert!(text.contains("session ended Done"), "{text}");
+    // The session's latency measurement, and the lamp factor each pose was divided by.
+    assert!(text.contains("projector latency through cam0: 33.3 ms at most over 4 trials (the plan allows 33.3 ms a show)"), "{text}");
+    let pose0 = text.lines().find(|l| l.trim_start().starts_with("0 ")).expect("pose 0's row");
+    assert!(pose0.trim_end().ends_with("1.0000"), "pose 0 is the lamp's reference: {pose0}");
     for name in ["pose_durations_secs", "pose_mean_values", "frames_per_pose", "saturated_pixels_per_pose", "interruptions_per_pose"] {
         let img = image::open(png.join(format!("{name}.png"))).unwrap_or_else(|e| panic!("{name}: {e}")).to_rgb8();
         // Bars are drawn: some pixels are the bar colour.
