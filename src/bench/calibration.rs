@@ -149,6 +149,33 @@ pub fn photon_check(seed: u64) -> Result<PhotonCheck, String> {
     })
 }
 
+/// Exposures of the dark frames (capped lens).
+const DARK_EXPOSURES_SECS: [f64; 6] = [0.001, 0.01, 0.1, 0.5, 1.0, 2.0];
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct DarkCheck {
+    pub dark_current_rel_error: f64,
+    pub bias_error_counts: f64,
+}
+
+/// Dark frames of the reference sensor at every exposure, fitted; against its dark
+/// current (in counts per second at its gain) and its zero bias.
+pub fn dark_check(seed: u64) -> Result<DarkCheck, String> {
+    let sensor = SensorModel::reference();
+    let capped = Image::filled(1024, 768, 0.0).map_err(|e| e.to_string())?;
+    let levels = DARK_EXPOSURES_SECS
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let frame = sensor.expose(&capped, *t, splitmix64(seed.wrapping_add(i as u64)), threads()).map_err(|e| e.to_string())?;
+            vilcap_calibrate::dark_level(&frame.samples, *t).map_err(|e| e.to_string())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let fit = vilcap_calibrate::fit_dark(&levels, sensor.pedestal_counts).map_err(|e| e.to_string())?;
+    let truth_counts_per_sec = sensor.dark_current_electrons_per_sec / sensor.electrons_per_count;
+    Ok(DarkCheck { dark_current_rel_error: (fit.dark_current_counts_per_sec / truth_counts_per_sec - 1.0).abs(), bias_error_counts: fit.bias_counts.abs() })
+}
+
 pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     let mut out = Vec::new();
     if !(accuracy || timing) {
@@ -172,6 +199,9 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("read_noise_rel_error", p.read_noise_rel_error, "ratio", Bound::AtMost(0.03), a));
         out.push(Figure::new("photon_transfer_levels_used", p.levels_used as f64, "levels", Bound::Reported, a));
         out.push(Figure::new("photon_transfer_max_rel_residual", p.max_rel_residual, "ratio", Bound::Reported, a));
+        let d = dark_check(FLAT_SEED ^ 0xDA4C)?;
+        out.push(Figure::new("dark_current_rel_error", d.dark_current_rel_error, "ratio", Bound::AtMost(0.03), a));
+        out.push(Figure::new("dark_bias_error_counts", d.bias_error_counts, "counts", Bound::Reported, a));
     }
     if timing {
         out.push(Figure::new("intrinsics_fit_secs", c.fit_secs, "s", Bound::Reported, Kind::Timing));

@@ -13,12 +13,15 @@
 //! - [`photon_transfer`]: conversion gain K (electrons per count) and read noise from
 //!   pairs of flat fields (EMVA 1288's photon-transfer method), [`pair_stats`] reducing
 //!   each pair.
+//! - [`fit_dark`]: bias and dark current from capped frames at several exposures
+//!   ([`dark_level`] reducing each), the measured means kept.
 //! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
 //!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
 //!   YAML, accepting only the keys those tools write.
 
 mod coverage;
 mod cv;
+mod dark;
 mod error;
 mod intrinsics;
 mod intrinsics_yaml;
@@ -26,6 +29,7 @@ mod photon;
 mod projection;
 
 pub use coverage::CoveredArea;
+pub use dark::{dark_level, fit_dark, DarkLevel};
 pub use error::CalibrateError;
 pub use intrinsics::{calibrate_intrinsics, ImageSize, IntrinsicsFit, IntrinsicsStdDev, LensModel, MIN_CORNERS_PER_VIEW, MIN_VIEWS};
 pub use intrinsics_yaml::{read_opencv_yaml, read_ros_yaml, write_opencv_yaml, write_ros_yaml, OPENCV_CALIBRATION_KEYS};
