@@ -93,15 +93,12 @@ impl Session {
                     return Err(StepError::Data(format!("grab for pattern {pattern} while pattern {shown_pattern} is shown")));
                 }
                 let position = rig.pan_tilt.position()?;
-                let frame = self.grab_checked(rig, pose, camera, *pattern, frame_code, events)?;
+                let Grabbed { frame, saturated_pixels, roi } = self.grab_checked(rig, pose, camera, *pattern, frame_code, events)?;
                 let weight = self.plan.patterns[*pattern].weight;
                 let acc = accumulators
                     .entry(camera.clone())
                     .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height, self.threads));
                 acc.add(&frame, weight, self.noise).map_err(StepError::Data)?;
-                // The scene's saturated pixels: the witness card's lit cells may clip freely.
-                let roi = camera_mut(rig, camera)?.settings().roi;
-                let saturated_pixels = self.saturated_outside_card(camera, &frame, (roi.x, roi.y));
                 if Some(*pattern) == self.lamp_reference_pattern() {
                     card_rates.insert(camera.clone(), self.card_rates(camera, &frame, (roi.x, roi.y), frame_code));
                 }
@@ -159,7 +156,7 @@ impl Session {
         pattern: usize,
         frame_code: u64,
         events: &mut Vec<EventDoc>,
-    ) -> Result<vilcap_api::Frame, StepError> {
+    ) -> Result<Grabbed, StepError> {
         let timeout = self.plan.template.grab_timeout_secs;
         let refresh_secs = 1.0 / rig.projector.refresh_hz();
         let max_regrabs = self.max_regrabs();
@@ -170,17 +167,20 @@ impl Session {
             let roi = cam.settings().roi;
             let frame = cam.grab(timeout)?;
             let verdict = self.verdict(camera, &frame, (roi.x, roi.y), frame_code)?;
+            // The scene's saturated pixels (the witness card's lit cells may clip freely),
+            // counted once: they decide a re-grab and go into the frame's event.
+            let mut saturated = 0;
             let rejection = match &verdict {
                 Some(v) if !v.accepted() => Some(Rejection::Code(v.clone())),
                 _ => {
-                    let saturated = weighted.then(|| self.saturated_outside_card(camera, &frame, (roi.x, roi.y))).unwrap_or(0);
+                    saturated = self.saturated_outside_card(camera, &frame, (roi.x, roi.y));
                     let (min_exposure, _) = camera_mut(rig, camera)?.exposure_range_secs();
                     let shorter = (frame.meta.exposure_secs / 4.0).max(min_exposure);
-                    (saturated > 0 && saturated_grabs < MAX_SATURATION_REGRABS && shorter < frame.meta.exposure_secs)
+                    (weighted && saturated > 0 && saturated_grabs < MAX_SATURATION_REGRABS && shorter < frame.meta.exposure_secs)
                         .then_some(Rejection::Saturated { pixels: saturated, shorter_secs: shorter })
                 }
             };
-            let Some(rejection) = rejection else { return Ok(frame) };
+            let Some(rejection) = rejection else { return Ok(Grabbed { frame, saturated_pixels: saturated, roi }) };
             attempt += 1;
             let seq = self.p.next_seq + events.len() as u64;
             events.push(self.rejected_frame_event(pose, camera, pattern, frame_code, &frame, &rejection, attempt, seq)?);
@@ -250,6 +250,14 @@ impl Session {
         };
         Ok(ProjectorFrame { frame_code, width, height, content })
     }
+}
+
+/// The frame a grab step uses, with its saturated pixels outside the witness card and
+/// the camera's region of interest it was taken with.
+struct Grabbed {
+    frame: vilcap_api::Frame,
+    saturated_pixels: u64,
+    roi: vilcap_api::Roi,
 }
 
 /// Re-grabs of a saturating frame at ever shorter exposures (each a quarter).
