@@ -1,6 +1,8 @@
 //! `vilcap bench <area>`: every figure an issue names, measured when the command runs.
 
 pub mod calibration;
+pub mod calibration_colour;
+pub mod calibration_kinematics;
 pub mod calibration_views;
 pub mod drivers;
 pub mod drivers_board;

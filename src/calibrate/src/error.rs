@@ -17,12 +17,25 @@ pub enum CalibrateError {
     /// Fewer photon-transfer levels in the linear range than a line fit needs.
     #[error("{found} levels in the linear range (dark included), at least {need} needed")]
     TooFewLevels { found: usize, need: usize },
+    /// Fewer samples of some kind (ramp drives, reference colours) than the fit needs.
+    #[error("{input}: {found} samples, at least {need} needed")]
+    TooFewSamples { input: String, found: usize, need: usize },
     /// The data do not give a meaningful answer (a negative gain, a fit that did not converge).
     #[error("{quantity}: {reason}")]
     Unphysical { quantity: &'static str, reason: String },
     /// OpenCV refused or failed; `operation` is the OpenCV function.
     #[error("OpenCV {operation}: {message}")]
     OpenCv { operation: &'static str, message: String },
+    /// Fewer tracked poses than the pan/tilt kinematics fit needs.
+    #[error("{found} usable poses, at least {need} needed (the kinematics need both axes moved over several angles)")]
+    TooFewPoses { found: usize, need: usize },
+    /// The poses do not determine the model: an axis that did not move (enough), or
+    /// motion that leaves some parameter free. `reason` says which.
+    #[error("degenerate motion: {reason}")]
+    DegenerateMotion { reason: String },
+    /// An iterative fit stopped at its iteration limit before it converged.
+    #[error("{quantity}: no convergence after {iterations} iterations ({reason})")]
+    NotConverged { quantity: &'static str, iterations: usize, reason: String },
 }
 
 impl CalibrateError {

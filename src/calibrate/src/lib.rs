@@ -15,24 +15,42 @@
 //!   each pair.
 //! - [`fit_dark`]: bias and dark current from capped frames at several exposures
 //!   ([`dark_level`] reducing each), the measured means kept.
+//! - [`fit_projector_colour`]: the projector's per-primary response `g` (a monotone
+//!   256-entry table that keeps the knee), the mixing `M` and the black light from
+//!   uniform patches measured in camera RGB, with the seed's quadratic beside it;
+//!   [`fit_camera_from_probe`] for `C`; [`drives_for_camera_light`], the compositor's
+//!   `g⁻¹ M⁻¹`, to check that requests come back.
 //! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
 //!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
 //!   YAML, accepting only the keys those tools write.
+//! - [`calibrate_kinematics`]: the pan/tilt unit's axes (lines, non-orthogonality), the
+//!   board's pose at encoder zero, from encoder readings and tracked board poses
+//!   (Levenberg–Marquardt, gauge fixed explicitly), with [`with_encoder_offsets`] and
+//!   [`reframe_kinematics`] to re-express the result for another zero or frame.
 
+mod colour;
 mod coverage;
 mod cv;
 mod dark;
 mod error;
 mod intrinsics;
 mod intrinsics_yaml;
+mod kinematics;
 mod photon;
 mod projection;
 
+pub use colour::{
+    drives_for_camera_light, fit_camera_from_probe, fit_projector_colour, primaries_from_camera, ColourDrives, ColourFit, ColourResiduals, ColourSweep,
+    PatchMeasurement, ProbeTransformFit, SeedQuadratic, MIN_RAMP_SAMPLES, RESIDUAL_FLOOR_REL,
+};
 pub use coverage::CoveredArea;
 pub use dark::{dark_level, fit_dark, DarkLevel};
 pub use error::CalibrateError;
 pub use intrinsics::{calibrate_intrinsics, ImageSize, IntrinsicsFit, IntrinsicsStdDev, LensModel, MIN_CORNERS_PER_VIEW, MIN_VIEWS};
 pub use intrinsics_yaml::{read_opencv_yaml, read_ros_yaml, write_opencv_yaml, write_ros_yaml, OPENCV_CALIBRATION_KEYS};
+pub use kinematics::{
+    calibrate_kinematics, canonical_kinematics, pose_residual, reframe_kinematics, with_encoder_offsets, KinematicsConfig, KinematicsFit, KinematicsObservation, PoseResidual, PoseSigma, MIN_KINEMATICS_POSES,
+};
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
 

@@ -1,3 +1,5 @@
 mod intrinsics;
 mod intrinsics_yaml;
 mod photon;
+mod colour;
+mod kinematics;
