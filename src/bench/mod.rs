@@ -15,6 +15,7 @@ pub mod illumination_pose;
 pub mod illumination_rig;
 pub mod slf;
 pub mod slf_data;
+pub mod slf_heldout;
 pub mod twin;
 
 pub use figure::{Bound, Figure, Kind};

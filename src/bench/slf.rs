@@ -6,6 +6,7 @@
 //! them with the SLF pipeline.
 
 use crate::bench::figure::{Bound, Figure, Kind};
+use crate::bench::slf_heldout;
 use crate::bench::slf_data::{complete_rows, hemisphere_views, load_probe, render_views};
 use nalgebra::DMatrix;
 use vilcap_slf::svd::checks::{imputation_ratio, order_check, orthogonality_pair};
@@ -57,6 +58,10 @@ pub fn figures(accuracy: bool, _timing: bool) -> Result<Vec<Figure>, String> {
     let (twice, single) = orthogonality_pair(stream, rows, RANK).map_err(|e| e.to_string())?;
     out.push(Figure::new("svd_orthogonality_f32_max", twice, "frobenius", Bound::AtMost(1e-4), Kind::Accuracy));
     out.push(Figure::new("svd_orthogonality_f32_single_pass_max", single, "frobenius", Bound::AtLeast(1e-4), Kind::Accuracy));
+
+    out.extend(slf_heldout::figures_at(0.3, &probe, &views, &data, true, VIEW_SIZE_PX, MIN_ELEVATION_RAD)?);
+    let glossy = render_views(&views, VIEW_SIZE_PX, 0.1, &probe)?;
+    out.extend(slf_heldout::figures_at(0.1, &probe, &views, &glossy, false, VIEW_SIZE_PX, MIN_ELEVATION_RAD)?);
 
     // [imputation_error_ratio] is not printed yet: with the twin's masks (borrowed from
     // partly seen vertices, ~30 % of entries hidden, mostly grazing views) the online

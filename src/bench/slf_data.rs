@@ -27,6 +27,18 @@ pub struct ViewData {
     /// Whether each vertex (row triple) is seen in each view.
     pub seen: DMatrix<bool>,
     pub vertex_count: usize,
+    /// Per view, its object pixels: where each camera ray first meets the mesh, and the
+    /// ground truth there (the held-out error is over these).
+    pub pixels: Vec<Vec<ObjectPixel>>,
+}
+
+/// An object pixel: the triangle its centre's ray meets first, the corners' weights
+/// there, and the ground-truth radiance.
+#[derive(Debug, Clone, Copy)]
+pub struct ObjectPixel {
+    pub corners: [u32; 3],
+    pub barycentric: [f64; 3],
+    pub rgb: [f64; 3],
 }
 
 /// The probe, and how many of its texels were negative or not finite and set to 0
@@ -52,8 +64,13 @@ pub fn hemisphere_views(count: usize, min_elevation_rad: f64, phase: f64) -> Vec
         .collect()
 }
 
+/// The camera's centre for a view direction (the object's frame).
+pub fn eye_for(direction: [f64; 3]) -> [f64; 3] {
+    direction.map(|d| d * VIEW_DISTANCE_M)
+}
+
 fn camera_for(direction: [f64; 3], size_px: u32) -> Result<Camera, String> {
-    let eye = direction.map(|d| d * VIEW_DISTANCE_M);
+    let eye = eye_for(direction);
     let up = if direction[2].abs() > 0.99 { [0.0, 1.0, 0.0] } else { [0.0, 0.0, 1.0] };
     Camera::look_at(size_px, size_px, VIEW_FOV_RAD, eye, [0.0; 3], up).map_err(|e| e.to_string())
 }
@@ -89,9 +106,11 @@ pub fn render_views(views: &[[f64; 3]], size_px: u32, alpha: f64, probe: &LatLon
     let n = mesh.positions_m.len();
     let mut radiance = DMatrix::zeros(3 * n, views.len());
     let mut seen = DMatrix::from_element(3 * n, views.len(), false);
+    let mut pixels = Vec::with_capacity(views.len());
     for (j, dir) in views.iter().enumerate() {
         let camera = camera_for(*dir, size_px)?;
         let image = render_ground_truth_with_bvh(&bvh, Surface::Material(&material), probe, &env, &camera, &options, None).map_err(|e| e.to_string())?;
+        pixels.push(object_pixels(&image, &camera, &bvh, &mesh.triangles)?);
         let eye = camera.centre_m();
         for (v, p) in mesh.positions_m.iter().enumerate() {
             let to = [p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]];
@@ -113,7 +132,24 @@ pub fn render_views(views: &[[f64; 3]], size_px: u32, alpha: f64, probe: &LatLon
             }
         }
     }
-    Ok(ViewData { radiance, seen, vertex_count: n })
+    Ok(ViewData { radiance, seen, vertex_count: n, pixels })
+}
+
+fn object_pixels(image: &Image, camera: &Camera, bvh: &Bvh, triangles: &[[u32; 3]]) -> Result<Vec<ObjectPixel>, String> {
+    let mut out = Vec::new();
+    for row in 0..image.height as usize {
+        for col in 0..image.width as usize {
+            let i = row * image.width as usize + col;
+            if !image.object_mask[i] {
+                continue;
+            }
+            // Pixel centres at integers, as the renderer has them.
+            let ray = camera.ray_through_pixel(col as f64, row as f64).map_err(|e| e.to_string())?;
+            let Some(hit) = bvh.closest_hit(&ray) else { continue };
+            out.push(ObjectPixel { corners: triangles[hit.triangle], barycentric: hit.barycentric, rgb: image.rgb[i] });
+        }
+    }
+    Ok(out)
 }
 
 /// The vertices seen in every one of `views` (indices into the data's columns), as a

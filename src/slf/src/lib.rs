@@ -10,5 +10,6 @@
 //!   interpolation, centre layouts (grid, concentric disk, jittered), hierarchical and
 //!   adaptive quadtree construction.
 
+pub mod surface;
 pub mod svd;
 pub mod wls;

@@ -35,7 +35,7 @@ pub enum Incorporated {
 
 /// Singular values of the restricted basis below this fraction of the largest count as
 /// zero in the pseudo-inverse.
-const PINV_TOLERANCE_REL: f64 = 1e-6;
+const PINV_TOLERANCE_REL: f64 = 0.05;
 /// Rounds of the bootstrap's alternating least squares (each a solve per column and
 /// per row of a block of 4r columns: cheap).
 const BOOTSTRAP_ROUNDS: usize = 100;
@@ -168,8 +168,11 @@ impl OnlineSvd {
 
     /// Fill with the basis from whatever rows are known (used only at `finish`).
     fn fill_any(&self, column: &[f32], known: &[bool]) -> Vec<f32> {
-        let r = self.config.rank.min(self.kept_rank());
         let known_rows: Vec<usize> = (0..column.len()).filter(|i| known[*i]).collect();
+        // Fewer known rows than 2r leave r coefficients barely determined, and their
+        // min-norm solution can be huge (one vertex's RGB against a rank-4 basis): use
+        // only the leading directions two known rows each can pin down.
+        let r = self.config.rank.min(self.kept_rank()).min((known_rows.len() / 2).max(1));
         if r == 0 || known_rows.is_empty() {
             return column.to_vec();
         }

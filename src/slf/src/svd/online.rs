@@ -143,7 +143,9 @@ impl OnlineSvd {
         };
         let mut order: Vec<usize> = (0..k + 1).collect();
         order.sort_by(|a, b| svd.singular_values[*b].total_cmp(&svd.singular_values[*a]));
-        let keep = order.len().min(self.config.working_rank);
+        // A factorisation has no more directions than rows: a patch with fewer samples
+        // than the working rank stops at its row count (its QR would have no more).
+        let keep = order.len().min(self.config.working_rank).min(self.rows);
         let order = &order[..keep];
 
         // U' = [U p/ρ] Uₖ (kept columns), accumulated in f64 per entry.
@@ -247,6 +249,17 @@ impl OnlineSvd {
             }
         }
         Ok(out)
+    }
+
+    /// Column `id`'s coordinates at rank `r` in the basis `U_r`: `S_r V_r[id]ᵀ` (what a
+    /// view map interpolates between images; `U_r` times them is the column).
+    pub fn coefficients(&self, id: usize) -> Result<Vec<f64>, SvdError> {
+        let row = self.column_ids.iter().position(|c| *c == id).ok_or(SvdError::UnknownColumn(id))?;
+        if !self.config.track_v {
+            return Err(SvdError::UnknownColumn(id));
+        }
+        let r = self.config.rank.min(self.s.len());
+        Ok((0..r).map(|j| self.s[j] as f64 * self.v[(row, j)] as f64).collect())
     }
 
     /// Coefficients of a column in the rank-`r` basis, `x = U_rᵀ c` (for a new view).

@@ -176,3 +176,20 @@ fn bad_columns_are_refused_with_their_reason() {
 }
 
 
+
+#[test]
+fn a_patch_with_fewer_rows_than_the_working_rank_keeps_at_most_its_rows() {
+    // Six rows (two vertices × RGB) against a working rank of 8: before the cap, the
+    // kept rank passed the row count and the periodic QR indexed past its factor.
+    let a = patch_matrix(6, 200, 6, 0.05, 9);
+    let mut svd = OnlineSvd::new(6, OnlineSvdConfig::new(4)).unwrap();
+    for j in 0..a.ncols() {
+        let col: Vec<f32> = a.column(j).iter().map(|x| *x as f32).collect();
+        svd.update(j, &col).unwrap();
+        assert!(svd.kept_rank() <= 6, "kept rank {} after {} updates", svd.kept_rank(), j + 1);
+    }
+    assert!(svd.orthogonality_error() < 1e-4);
+    let back = svd.reconstruct(17).unwrap();
+    let err: f64 = back.iter().zip(a.column(17).iter()).map(|(b, x)| (*b as f64 - x).powi(2)).sum::<f64>().sqrt();
+    assert!(err < 0.2 * a.column(17).norm(), "rank-4 reconstruction error {err}");
+}

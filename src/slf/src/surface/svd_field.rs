@@ -1,0 +1,157 @@
+//! The SVD representation (seed ch. 3): the surface split into patches (triangle rings,
+//! `patches.rs`); per patch one online SVD whose columns are images (rows: the patch's
+//! vertices × RGB), occluded samples imputed (`crate::svd`); and a view map per patch
+//! that turns a view direction into the rank-`r` coefficients, resampled from the
+//! directions the images were taken from. A patch is small against the camera's
+//! distance, so one direction — from the patch's centroid, in the frame of its mean
+//! normal — stands for all its vertices in an image.
+
+use crate::svd::{OnlineSvd, OnlineSvdConfig};
+
+use super::error::SlfError;
+use super::frame::LocalFrame;
+use super::geometry::SurfaceGeometry;
+use super::patches::{ring_patches, vertex_neighbours};
+use super::view_map::ViewMap;
+use super::{SurfaceLightField, VertexView};
+use crate::wls::disk_from_direction;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SvdFieldConfig {
+    pub rank: usize,
+    /// Texels per side of each patch's view map.
+    pub view_map_size: usize,
+}
+
+impl Default for SvdFieldConfig {
+    fn default() -> Self {
+        SvdFieldConfig { rank: 4, view_map_size: 24 }
+    }
+}
+
+struct Patch {
+    vertices: Vec<u32>,
+    centroid_m: [f64; 3],
+    frame: LocalFrame,
+    svd: OnlineSvd,
+    /// Every image the patch took in, and where its direction falls on the disk.
+    images: Vec<(usize, [f64; 2])>,
+    map: Option<ViewMap>,
+    map_stale: bool,
+}
+
+pub struct SvdField {
+    geometry: SurfaceGeometry,
+    config: SvdFieldConfig,
+    patches: Vec<Patch>,
+    /// (patch, row within the patch) per vertex.
+    place: Vec<(usize, usize)>,
+}
+
+impl SvdField {
+    pub fn new(geometry: SurfaceGeometry, config: SvdFieldConfig) -> Result<SvdField, SlfError> {
+        if config.view_map_size < 2 {
+            return Err(SlfError::Config(format!("view_map_size {} must be at least 2", config.view_map_size)));
+        }
+        let neighbours = vertex_neighbours(geometry.vertex_count(), &geometry.triangles);
+        let mut place = vec![(0, 0); geometry.vertex_count()];
+        let mut patches = Vec::new();
+        for (id, vertices) in ring_patches(&neighbours).into_iter().enumerate() {
+            let k = vertices.len() as f64;
+            let mut centroid_m = [0.0; 3];
+            let mut normal = [0.0; 3];
+            for (row, v) in vertices.iter().enumerate() {
+                place[*v as usize] = (id, row);
+                for c in 0..3 {
+                    centroid_m[c] += geometry.positions_m[*v as usize][c] / k;
+                    normal[c] += geometry.frames[*v as usize].normal[c];
+                }
+            }
+            // Opposite normals in one patch (a knife edge) cancel: the seed vertex's frame
+            // is then the patch's.
+            let frame = LocalFrame::from_normal(normal).unwrap_or(geometry.frames[vertices[0] as usize]);
+            let svd = OnlineSvd::new(3 * vertices.len(), OnlineSvdConfig::new(config.rank)).map_err(|source| SlfError::Svd { patch: id, source })?;
+            patches.push(Patch { vertices, centroid_m, frame, svd, images: Vec::new(), map: None, map_stale: false });
+        }
+        Ok(SvdField { geometry, config, patches, place })
+    }
+
+    /// Vertex `vertex`'s radiance in image `image` as the patch's factorisation gives it
+    /// back (no view map): how well the rank-`r` fit holds the images it took in.
+    pub fn reconstructed(&self, vertex: usize, image: usize) -> Option<[f64; 3]> {
+        let (patch, row) = *self.place.get(vertex)?;
+        let column = self.patches[patch].svd.reconstruct(image).ok()?;
+        Some([0, 1, 2].map(|c| column[3 * row + c] as f64))
+    }
+
+    pub fn patch_count(&self) -> usize {
+        self.patches.len()
+    }
+
+    fn refresh_map(&mut self, patch: usize) {
+        let p = &mut self.patches[patch];
+        if !p.map_stale {
+            return;
+        }
+        let samples: Vec<([f64; 2], Vec<f64>)> = p.images.iter().filter_map(|(image, at)| p.svd.coefficients(*image).ok().map(|c| (*at, c))).collect();
+        let values = samples.first().map_or(0, |s| s.1.len());
+        p.map = ViewMap::resample(&samples, values, self.config.view_map_size);
+        p.map_stale = false;
+    }
+}
+
+impl SurfaceLightField for SvdField {
+    fn incorporate(&mut self, view: &VertexView) -> Result<(), SlfError> {
+        view.check(self.geometry.vertex_count())?;
+        for (id, p) in self.patches.iter_mut().enumerate() {
+            if !p.vertices.iter().any(|v| view.seen[*v as usize]) {
+                continue;
+            }
+            let Some(dir) = p.frame.view_direction(p.centroid_m, view.eye_m) else { continue };
+            let Some(at) = disk_from_direction(dir) else { continue };
+            let mut column = Vec::with_capacity(3 * p.vertices.len());
+            let mut known = Vec::with_capacity(3 * p.vertices.len());
+            for v in &p.vertices {
+                let seen = view.seen[*v as usize];
+                for c in 0..3 {
+                    column.push(if seen { view.radiance[*v as usize][c] as f32 } else { 0.0 });
+                    known.push(seen);
+                }
+            }
+            p.svd.update_masked(view.image, &column, &known).map_err(|source| SlfError::Svd { patch: id, source })?;
+            p.images.push((view.image, at));
+            p.map_stale = true;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), SlfError> {
+        for (id, p) in self.patches.iter_mut().enumerate() {
+            p.svd.finish().map_err(|source| SlfError::Svd { patch: id, source })?;
+            p.map_stale = true;
+        }
+        Ok(())
+    }
+
+    fn radiance(&mut self, vertex: usize, eye_m: [f64; 3]) -> Option<[f64; 3]> {
+        let (patch, row) = *self.place.get(vertex)?;
+        self.refresh_map(patch);
+        let p = &self.patches[patch];
+        let map = p.map.as_ref()?;
+        let dir = p.frame.view_direction(p.centroid_m, eye_m)?;
+        let mut coef = vec![0.0; map.values()];
+        if !map.at_direction(dir, &mut coef) {
+            return None;
+        }
+        let u = p.svd.u();
+        let mut out = [0.0; 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            *o = coef.iter().enumerate().map(|(j, k)| u[(3 * row + c, j)] as f64 * k).sum();
+        }
+        Some(out)
+    }
+
+    fn name(&self) -> &'static str {
+        "svd"
+    }
+}

@@ -1,0 +1,235 @@
+use super::*;
+use crate::wls::{centres, Basis, Layout, PointFitConfig};
+
+/// A UV sphere of radius 1 around the origin (poles are single vertices).
+fn sphere(rings: usize, segments: usize) -> SurfaceGeometry {
+    let mut positions = vec![[0.0, 0.0, 1.0]];
+    for i in 1..rings {
+        let theta = std::f64::consts::PI * i as f64 / rings as f64;
+        for j in 0..segments {
+            let phi = 2.0 * std::f64::consts::PI * j as f64 / segments as f64;
+            positions.push([theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()]);
+        }
+    }
+    positions.push([0.0, 0.0, -1.0]);
+    let last = positions.len() as u32 - 1;
+    let at = |i: usize, j: usize| (1 + (i - 1) * segments + j % segments) as u32;
+    let mut triangles = Vec::new();
+    for j in 0..segments {
+        triangles.push([0, at(1, j), at(1, j + 1)]);
+        triangles.push([last, at(rings - 1, j + 1), at(rings - 1, j)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segments {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    let normals = positions.clone();
+    SurfaceGeometry::new(positions, &normals, triangles).unwrap()
+}
+
+/// A smooth glossy-looking SLF: a diffuse term varying over the surface and a broad
+/// lobe about a fixed world direction, both seen toward the eye.
+fn truth(p: [f64; 3], n: [f64; 3], eye: [f64; 3]) -> [f64; 3] {
+    let d = unit([eye[0] - p[0], eye[1] - p[1], eye[2] - p[2]]);
+    let light = unit([0.3, -0.2, 1.0]);
+    let nd = frame::dot(n, d).max(0.0);
+    let h = unit([light[0] + d[0], light[1] + d[1], light[2] + d[2]]);
+    let spec = frame::dot(n, h).max(0.0).powi(6);
+    let albedo = 0.5 + 0.2 * (3.0 * p[0]).sin() * p[2];
+    [albedo * (0.4 + 0.3 * nd) + 0.5 * spec, 0.8 * albedo * (0.4 + 0.3 * nd) + 0.5 * spec, 0.6 * albedo + 0.5 * spec]
+}
+
+fn unit(v: [f64; 3]) -> [f64; 3] {
+    let n = frame::dot(v, v).sqrt();
+    v.map(|x| x / n)
+}
+
+/// Eyes on a Fibonacci spiral over the upper hemisphere at distance 6.
+fn eyes(count: usize, phase: f64) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..count)
+        .map(|i| {
+            let z = 0.15 + 0.85 * (i as f64 + 0.5) / count as f64;
+            let r = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64 + phase;
+            [6.0 * r * phi.cos(), 6.0 * r * phi.sin(), 6.0 * z]
+        })
+        .collect()
+}
+
+fn view_samples(g: &SurfaceGeometry, eye: [f64; 3]) -> (Vec<[f64; 3]>, Vec<bool>) {
+    let mut radiance = Vec::new();
+    let mut seen = Vec::new();
+    for (p, f) in g.positions_m.iter().zip(&g.frames) {
+        let facing = f.view_direction(*p, eye).unwrap()[2] > 0.1;
+        seen.push(facing);
+        radiance.push(if facing { truth(*p, f.normal, eye) } else { [0.0; 3] });
+    }
+    (radiance, seen)
+}
+
+fn train(field: &mut dyn SurfaceLightField, g: &SurfaceGeometry, views: &[[f64; 3]]) {
+    for (image, eye) in views.iter().enumerate() {
+        let (radiance, seen) = view_samples(g, *eye);
+        field.incorporate(&VertexView { image, eye_m: *eye, radiance: &radiance, seen: &seen }).unwrap();
+    }
+    field.finish().unwrap();
+}
+
+/// √Σ(ŷ − y)² / √Σy² over the vertices each held-out eye sees well (away from the
+/// silhouette, where training data exists around the direction).
+fn heldout_error(field: &mut dyn SurfaceLightField, g: &SurfaceGeometry, views: &[[f64; 3]]) -> (f64, usize) {
+    let (mut e2, mut y2, mut missing) = (0.0, 0.0, 0);
+    for eye in views {
+        for (v, (p, f)) in g.positions_m.iter().zip(&g.frames).enumerate() {
+            if f.view_direction(*p, *eye).unwrap()[2] < 0.5 {
+                continue;
+            }
+            let y = truth(*p, f.normal, *eye);
+            let yhat = field.radiance(v, *eye).unwrap_or_else(|| {
+                missing += 1;
+                [0.0; 3]
+            });
+            for c in 0..3 {
+                e2 += (yhat[c] - y[c]).powi(2);
+                y2 += y[c] * y[c];
+            }
+        }
+    }
+    ((e2 / y2).sqrt(), missing)
+}
+
+fn wls_config() -> PointModelConfig {
+    let layout = Layout::ConcentricDisk { rings: 4 };
+    PointModelConfig::Centres(PointFitConfig { basis: Basis::Linear, support: 2.0 * layout.spacing(), centres: centres(layout).unwrap() })
+}
+
+#[test]
+fn frames_are_orthonormal_and_right_handed() {
+    for n in [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1.0, 2.0, -3.0], [1e-9, 0.0, -1.0], [0.3, -0.9, 0.1]] {
+        let f = LocalFrame::from_normal(n).unwrap();
+        let (t, b, z) = (f.tangent, f.bitangent, f.normal);
+        for (a, bb, want) in [(t, t, 1.0), (b, b, 1.0), (z, z, 1.0), (t, b, 0.0), (t, z, 0.0), (b, z, 0.0)] {
+            assert!((frame::dot(a, bb) - want).abs() < 1e-12, "{n:?}");
+        }
+        let cross = [t[1] * b[2] - t[2] * b[1], t[2] * b[0] - t[0] * b[2], t[0] * b[1] - t[1] * b[0]];
+        assert!((frame::dot(cross, z) - 1.0).abs() < 1e-12, "{n:?} is left-handed");
+    }
+    assert!(LocalFrame::from_normal([0.0; 3]).is_none());
+    assert!(LocalFrame::from_normal([f64::NAN, 0.0, 1.0]).is_none());
+}
+
+#[test]
+fn ring_patches_cover_every_vertex_once() {
+    let g = sphere(12, 16);
+    let patches = ring_patches(&vertex_neighbours(g.vertex_count(), &g.triangles));
+    let mut count = vec![0; g.vertex_count()];
+    for p in &patches {
+        assert!(p.len() >= 2, "a patch of one vertex: {p:?}");
+        for v in p {
+            count[*v as usize] += 1;
+        }
+    }
+    assert!(count.iter().all(|c| *c == 1), "{count:?}");
+    // Rings, not the whole mesh: patches are a few vertices each.
+    assert!(patches.len() > g.vertex_count() / 10);
+}
+
+#[test]
+fn both_representations_predict_held_out_views() {
+    let g = sphere(28, 40);
+    let training = eyes(120, 0.0);
+    let heldout = eyes(15, 1.1);
+    let mut wls = WlsField::new(g.clone(), wls_config()).unwrap();
+    let mut svd = SvdField::new(g.clone(), SvdFieldConfig::default()).unwrap();
+    for field in [&mut svd as &mut dyn SurfaceLightField, &mut wls] {
+        train(field, &g, &training);
+        let (error, missing) = heldout_error(field, &g, &heldout);
+        eprintln!("{}: held-out error {error}", field.name());
+        assert!(error < 0.03, "{}: held-out error {error}", field.name());
+        assert_eq!(missing, 0, "{}", field.name());
+    }
+}
+
+#[test]
+fn a_field_with_few_views_is_worse_than_with_many() {
+    // The error must respond to the data: a check that could fail.
+    let g = sphere(10, 14);
+    let heldout = eyes(10, 0.7);
+    let mut errors = Vec::new();
+    for n in [12, 120] {
+        let mut wls = WlsField::new(g.clone(), wls_config()).unwrap();
+        train(&mut wls, &g, &eyes(n, 0.0));
+        errors.push(heldout_error(&mut wls, &g, &heldout).0);
+    }
+    assert!(errors[1] < 0.5 * errors[0], "{errors:?}");
+}
+
+#[test]
+fn positioned_field_sums_its_positions() {
+    let g = sphere(8, 10);
+    let training = eyes(60, 0.0);
+    let g2 = g.clone();
+    let mut field = PositionedField::new(move || WlsField::new(g2.clone(), wls_config()));
+    for (image, eye) in training.iter().enumerate() {
+        let (radiance, seen) = view_samples(&g, *eye);
+        let half: Vec<[f64; 3]> = radiance.iter().map(|r| r.map(|x| 0.5 * x)).collect();
+        // The same light split evenly between two camera positions.
+        for position in ["left", "right"] {
+            field.incorporate(position, &VertexView { image, eye_m: *eye, radiance: &half, seen: &seen }).unwrap();
+        }
+    }
+    field.finish().unwrap();
+    assert_eq!(field.positions().collect::<Vec<_>>(), ["left", "right"]);
+    let mut whole = WlsField::new(g.clone(), wls_config()).unwrap();
+    train(&mut whole, &g, &training);
+    let eye = eyes(5, 0.4)[2];
+    for v in 0..g.vertex_count() {
+        if let (Some(a), Some(b)) = (field.radiance(v, eye), whole.radiance(v, eye)) {
+            for c in 0..3 {
+                assert!((a[c] - b[c]).abs() < 1e-9 * (1.0 + b[c].abs()), "vertex {v}: {a:?} vs {b:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_refused_with_its_reason() {
+    let g = sphere(6, 8);
+    let n = g.vertex_count();
+    let mut wls = WlsField::new(g.clone(), wls_config()).unwrap();
+    let short = vec![[0.0; 3]; n - 1];
+    let seen = vec![true; n];
+    let err = wls.incorporate(&VertexView { image: 3, eye_m: [0.0, 0.0, 5.0], radiance: &short, seen: &seen }).unwrap_err();
+    assert_eq!(err, SlfError::ViewLength { image: 3, field: "radiance", expected: n, found: n - 1 });
+    let radiance = vec![[f64::NAN; 3]; n];
+    let err = wls.incorporate(&VertexView { image: 4, eye_m: [0.0, 0.0, 5.0], radiance: &radiance, seen: &seen }).unwrap_err();
+    assert!(matches!(err, SlfError::Wls { image: 4, .. }), "{err}");
+    let err = wls.incorporate(&VertexView { image: 5, eye_m: [f64::INFINITY, 0.0, 5.0], radiance: &vec![[0.0; 3]; n], seen: &seen }).unwrap_err();
+    assert!(matches!(err, SlfError::Eye { image: 5, .. }));
+    let err = SurfaceGeometry::new(vec![[0.0; 3]; 2], &[[0.0, 0.0, 1.0], [0.0; 3]], vec![]).unwrap_err();
+    assert!(matches!(err, SlfError::Vertex { vertex: 1, .. }), "{err}");
+    let err = SurfaceGeometry::new(vec![[0.0; 3]; 2], &[[0.0, 0.0, 1.0]; 2], vec![[0, 1, 2]]).unwrap_err();
+    assert_eq!(err, SlfError::TriangleIndex { triangle: 0, vertex: 2, vertex_count: 2 });
+}
+
+#[test]
+fn view_map_reproduces_a_linear_function() {
+    let samples: Vec<([f64; 2], Vec<f64>)> = (0..60)
+        .map(|i| {
+            let t = i as f64 * 2.399;
+            let r = ((i as f64 + 0.5) / 60.0).sqrt() * 0.95;
+            let p = [r * t.cos(), r * t.sin()];
+            (p, vec![1.0 + 2.0 * p[0] - p[1], -0.5 * p[1]])
+        })
+        .collect();
+    let map = ViewMap::resample(&samples, 2, 24).unwrap();
+    let mut out = [0.0; 2];
+    for p in [[0.0, 0.0], [0.3, -0.4], [-0.5, 0.5]] {
+        map.at_disk(p, &mut out);
+        assert!((out[0] - (1.0 + 2.0 * p[0] - p[1])).abs() < 1e-9, "{p:?}: {out:?}");
+        assert!((out[1] + 0.5 * p[1]).abs() < 1e-9, "{p:?}: {out:?}");
+    }
+}

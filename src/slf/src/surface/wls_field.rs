@@ -1,0 +1,102 @@
+//! The WLS representation: each vertex's radiance as a function of the view direction
+//! in its local frame, fitted by incremental weighted least squares on the disk
+//! (`crate::wls`), with fixed centres or a quadtree of them.
+
+use crate::wls::{AdaptiveConfig, PointFit, PointFitConfig, QuadtreeFit};
+
+use super::error::SlfError;
+use super::geometry::SurfaceGeometry;
+use super::{SurfaceLightField, VertexView};
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum PointModelConfig {
+    /// Fixed centres (a layout) with one support radius.
+    Centres(PointFitConfig),
+    /// Hierarchical or adaptive quadtree construction.
+    Quadtree(AdaptiveConfig),
+}
+
+#[derive(Debug, Clone)]
+enum PointModel {
+    Centres(PointFit),
+    Quadtree(QuadtreeFit),
+}
+
+impl PointModel {
+    fn new(config: &PointModelConfig) -> Result<PointModel, crate::wls::WlsError> {
+        Ok(match config {
+            PointModelConfig::Centres(c) => PointModel::Centres(PointFit::new(c.clone())?),
+            PointModelConfig::Quadtree(c) => PointModel::Quadtree(QuadtreeFit::new(*c)?),
+        })
+    }
+    fn add(&mut self, dir: [f64; 3], value: [f64; 3]) -> Result<(), crate::wls::WlsError> {
+        match self {
+            PointModel::Centres(f) => f.add(dir, value, 1.0),
+            PointModel::Quadtree(f) => f.add(dir, value, 1.0),
+        }
+    }
+    fn eval(&mut self, dir: [f64; 3]) -> Option<[f64; 3]> {
+        match self {
+            PointModel::Centres(f) => f.eval(dir),
+            PointModel::Quadtree(f) => f.eval(dir),
+        }
+    }
+}
+
+pub struct WlsField {
+    geometry: SurfaceGeometry,
+    config: PointModelConfig,
+    /// Built when a vertex is first seen: most of a capture's storage is in the fits,
+    /// and a vertex never seen needs none.
+    points: Vec<Option<PointModel>>,
+}
+
+impl WlsField {
+    pub fn new(geometry: SurfaceGeometry, config: PointModelConfig) -> Result<WlsField, SlfError> {
+        // Fail on a bad configuration now, not at the first sample.
+        PointModel::new(&config).map_err(|e| SlfError::Config(e.to_string()))?;
+        let n = geometry.vertex_count();
+        Ok(WlsField { geometry, config, points: vec![None; n] })
+    }
+}
+
+impl SurfaceLightField for WlsField {
+    fn incorporate(&mut self, view: &VertexView) -> Result<(), SlfError> {
+        view.check(self.geometry.vertex_count())?;
+        for vertex in 0..self.geometry.vertex_count() {
+            if !view.seen[vertex] {
+                continue;
+            }
+            let frame = &self.geometry.frames[vertex];
+            let Some(dir) = frame.view_direction(self.geometry.positions_m[vertex], view.eye_m) else { continue };
+            // Seen from behind its own tangent plane: a visibility test let through a
+            // grazing sample; the function is not defined there.
+            if dir[2] <= 0.0 {
+                continue;
+            }
+            let point = match &mut self.points[vertex] {
+                Some(p) => p,
+                slot => slot.insert(PointModel::new(&self.config).map_err(|e| SlfError::Config(e.to_string()))?),
+            };
+            point.add(dir, view.radiance[vertex]).map_err(|source| SlfError::Wls { image: view.image, vertex, source })?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), SlfError> {
+        Ok(())
+    }
+
+    fn radiance(&mut self, vertex: usize, eye_m: [f64; 3]) -> Option<[f64; 3]> {
+        let frame = self.geometry.frames.get(vertex)?;
+        let dir = frame.view_direction(self.geometry.positions_m[vertex], eye_m)?;
+        if dir[2] < 0.0 {
+            return None;
+        }
+        self.points[vertex].as_mut()?.eval(dir)
+    }
+
+    fn name(&self) -> &'static str {
+        "wls"
+    }
+}
