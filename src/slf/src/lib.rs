@@ -9,7 +9,13 @@
 //!   bases, Wendland weights, partition-of-unity evaluation normalised after
 //!   interpolation, centre layouts (grid, concentric disk, jittered), hierarchical and
 //!   adaptive quadtree construction.
+//! - `surface`: the SLF over a mesh, both representations behind one interface.
+//! - `format`: the SLF file (docs/slf-format.md), written as the SLF is built.
 
+pub mod format;
 pub mod surface;
 pub mod svd;
 pub mod wls;
+
+#[cfg(test)]
+mod test_scene;

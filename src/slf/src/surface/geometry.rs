@@ -36,4 +36,13 @@ impl SurfaceGeometry {
     pub fn vertex_count(&self) -> usize {
         self.positions_m.len()
     }
+
+    /// The geometry as the SLF file stores it (f32; the frames follow from the normals).
+    pub fn snapshot(&self) -> crate::format::SnapshotGeometry {
+        crate::format::SnapshotGeometry {
+            positions_m: self.positions_m.iter().map(|p| p.map(|x| x as f32)).collect(),
+            normals: self.frames.iter().map(|f| f.normal.map(|x| x as f32)).collect(),
+            triangles: self.triangles.clone(),
+        }
+    }
 }

@@ -31,7 +31,7 @@ pub use geometry::SurfaceGeometry;
 pub use patches::{ring_patches, vertex_neighbours};
 pub use positioned::PositionedField;
 pub use svd_field::{SvdField, SvdFieldConfig};
-pub use view_map::ViewMap;
+pub use view_map::{bilinear as view_map_bilinear, ViewMap};
 pub use wls_field::{PointModelConfig, WlsField};
 
 /// One image's samples at every vertex of the surface.
@@ -71,4 +71,7 @@ pub trait SurfaceLightField {
     /// data near that direction.
     fn radiance(&mut self, vertex: usize, eye_m: [f64; 3]) -> Option<[f64; 3]>;
     fn name(&self) -> &'static str;
+    fn geometry(&self) -> &SurfaceGeometry;
+    /// What the SLF file stores of this field (`crate::format`).
+    fn snapshot_model(&mut self) -> Result<crate::format::ModelSnapshot, SlfError>;
 }

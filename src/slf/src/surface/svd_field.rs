@@ -6,6 +6,7 @@
 //! distance, so one direction — from the patch's centroid, in the frame of its mean
 //! normal — stands for all its vertices in an image.
 
+use crate::format::{ModelSnapshot, SvdSnapshot};
 use crate::svd::{OnlineSvd, OnlineSvdConfig};
 
 use super::error::SlfError;
@@ -153,5 +154,55 @@ impl SurfaceLightField for SvdField {
 
     fn name(&self) -> &'static str {
         "svd"
+    }
+
+    fn geometry(&self) -> &SurfaceGeometry {
+        &self.geometry
+    }
+
+    fn snapshot_model(&mut self) -> Result<ModelSnapshot, SlfError> {
+        let r = self.config.rank;
+        let size = self.config.view_map_size;
+        let n = self.geometry.vertex_count();
+        let mut u = vec![0.0f32; n * 3 * r];
+        let mut patch_of = vec![0u32; n];
+        let mut view_maps = vec![0.0f32; self.patches.len() * size * size * r];
+        let mut has_map = vec![false; self.patches.len()];
+        for patch in 0..self.patches.len() {
+            self.refresh_map(patch);
+            let p = &self.patches[patch];
+            let basis = p.svd.u();
+            // A patch whose basis has fewer than r directions stores zeros past them.
+            let kept = basis.ncols().min(r);
+            for (row, v) in p.vertices.iter().enumerate() {
+                let v = *v as usize;
+                patch_of[v] = patch as u32;
+                for ch in 0..3 {
+                    for j in 0..kept {
+                        u[(v * 3 + ch) * r + j] = basis[(3 * row + ch, j)];
+                    }
+                }
+            }
+            if let Some(map) = &p.map {
+                has_map[patch] = true;
+                let k = map.values().min(r);
+                let block = &mut view_maps[patch * size * size * r..][..size * size * r];
+                for (t, texel) in map.texels().chunks(map.values().max(1)).enumerate().take(size * size) {
+                    for j in 0..k {
+                        block[t * r + j] = texel[j] as f32;
+                    }
+                }
+            }
+        }
+        Ok(ModelSnapshot::Svd(SvdSnapshot {
+            rank: r,
+            view_map_size: size,
+            patch_of,
+            u,
+            patch_centroids_m: self.patches.iter().map(|p| p.centroid_m.map(|x| x as f32)).collect(),
+            patch_normals: self.patches.iter().map(|p| p.frame.normal.map(|x| x as f32)).collect(),
+            patch_has_map: has_map,
+            view_maps,
+        }))
     }
 }

@@ -70,17 +70,32 @@ impl ViewMap {
 
     /// Bilinear between the texels around disk position `p`.
     pub fn at_disk(&self, p: [f64; 2], out: &mut [f64]) {
-        let s = self.size as f64;
-        let fx = ((p[0] + 1.0) * 0.5 * (s - 1.0)).clamp(0.0, s - 1.0);
-        let fy = ((p[1] + 1.0) * 0.5 * (s - 1.0)).clamp(0.0, s - 1.0);
-        let (x0, y0) = ((fx.floor() as usize).min(self.size - 2), (fy.floor() as usize).min(self.size - 2));
-        let (ax, ay) = (fx - x0 as f64, fy - y0 as f64);
-        out.iter_mut().for_each(|o| *o = 0.0);
-        for (dx, dy, w) in [(0, 0, (1.0 - ax) * (1.0 - ay)), (1, 0, ax * (1.0 - ay)), (0, 1, (1.0 - ax) * ay), (1, 1, ax * ay)] {
-            let t = &self.texels[((y0 + dy) * self.size + x0 + dx) * self.values..][..self.values];
-            for (o, v) in out.iter_mut().zip(t) {
-                *o += w * v;
-            }
+        bilinear(&self.texels, self.size, self.values, p, out);
+    }
+
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// `size × size` texels, row-major, `values` each.
+    pub fn texels(&self) -> &[f64] {
+        &self.texels
+    }
+}
+
+/// Bilinear between the texels (`size × size`, `values` each, row-major) around disk
+/// position `p`: the live view map's read and the SLF file's, alike.
+pub fn bilinear<T: Copy + Into<f64>>(texels: &[T], size: usize, values: usize, p: [f64; 2], out: &mut [f64]) {
+    let s = size as f64;
+    let fx = ((p[0] + 1.0) * 0.5 * (s - 1.0)).clamp(0.0, s - 1.0);
+    let fy = ((p[1] + 1.0) * 0.5 * (s - 1.0)).clamp(0.0, s - 1.0);
+    let (x0, y0) = ((fx.floor() as usize).min(size - 2), (fy.floor() as usize).min(size - 2));
+    let (ax, ay) = (fx - x0 as f64, fy - y0 as f64);
+    out.iter_mut().for_each(|o| *o = 0.0);
+    for (dx, dy, w) in [(0, 0, (1.0 - ax) * (1.0 - ay)), (1, 0, ax * (1.0 - ay)), (0, 1, (1.0 - ax) * ay), (1, 1, ax * ay)] {
+        let t = &texels[((y0 + dy) * size + x0 + dx) * values..][..values];
+        for (o, v) in out.iter_mut().zip(t) {
+            *o += w * (*v).into();
         }
     }
 }

@@ -2,6 +2,7 @@
 //! in its local frame, fitted by incremental weighted least squares on the disk
 //! (`crate::wls`), with fixed centres or a quadtree of them.
 
+use crate::format::{ModelSnapshot, WlsSnapshot};
 use crate::wls::{AdaptiveConfig, PointFit, PointFitConfig, QuadtreeFit};
 
 use super::error::SlfError;
@@ -98,5 +99,31 @@ impl SurfaceLightField for WlsField {
 
     fn name(&self) -> &'static str {
         "wls"
+    }
+
+    fn geometry(&self) -> &SurfaceGeometry {
+        &self.geometry
+    }
+
+    fn snapshot_model(&mut self) -> Result<ModelSnapshot, SlfError> {
+        let PointModelConfig::Centres(config) = &self.config else {
+            return Err(SlfError::Config("the SLF file holds fixed-centre WLS fields; a quadtree field has per-vertex centres and is not written yet".into()));
+        };
+        let (basis, terms, count) = (config.basis, config.basis.len(), config.centres.len());
+        let mut coefficients = vec![0.0f32; self.points.len() * count * 3 * terms];
+        let mut weights = vec![0.0f32; self.points.len() * count];
+        for (vertex, point) in self.points.iter_mut().enumerate() {
+            let Some(PointModel::Centres(fit)) = point else { continue };
+            for (i, (coef, weight)) in fit.solved_centres().into_iter().enumerate() {
+                let k = vertex * count + i;
+                weights[k] = weight as f32;
+                for (ch, row) in coef.iter().enumerate() {
+                    for t in 0..terms {
+                        coefficients[(k * 3 + ch) * terms + t] = row[t] as f32;
+                    }
+                }
+            }
+        }
+        Ok(ModelSnapshot::Wls(WlsSnapshot { basis, support: config.support, centres: config.centres.clone(), coefficients, weights }))
     }
 }

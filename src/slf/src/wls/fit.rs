@@ -15,7 +15,7 @@
 //! mean) rather than extrapolating a badly determined polynomial; a centre with no
 //! samples takes no part.
 
-use nalgebra::{Matrix3x6, Matrix6, Vector6};
+use nalgebra::{Matrix3x6, Matrix6};
 
 use super::basis::Basis;
 use super::disk::disk_from_direction;
@@ -46,6 +46,35 @@ pub struct PointFit {
     basis: Basis,
     support: f64,
     centres: Vec<Centre>,
+}
+
+/// The partition of unity at disk position `x`: `Σ φᵢ pᵢ(x) / Σ φᵢ` over the centres
+/// that have coefficients (`None`: no data), each `pᵢ` evaluated relative to its centre
+/// in support units. Shared by the live fit and the SLF file's reader, so the two
+/// evaluate alike.
+pub fn blend(basis: Basis, support: f64, x: [f64; 2], centres: impl Iterator<Item = ([f64; 2], Option<[[f64; 6]; 3]>)>) -> Option<[f64; 3]> {
+    let mut sum = [0.0; 3];
+    let mut wsum = 0.0;
+    let mut b = [0.0; 6];
+    let n = basis.len();
+    for (at, coef) in centres {
+        let Some(coef) = coef else { continue };
+        let (dx, dy) = ((x[0] - at[0]) / support, (x[1] - at[1]) / support);
+        let phi = wendland_c2((dx * dx + dy * dy).sqrt(), 1.0);
+        if phi <= 0.0 {
+            continue;
+        }
+        basis.eval(dx, dy, &mut b);
+        for (s, row) in sum.iter_mut().zip(&coef) {
+            *s += phi * (0..n).map(|t| row[t] * b[t]).sum::<f64>();
+        }
+        wsum += phi;
+    }
+    (wsum > 0.0).then(|| sum.map(|s| s / wsum))
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// Samples a centre needs, per basis function, before its polynomial is trusted.
@@ -143,25 +172,30 @@ impl PointFit {
 
     pub(super) fn eval_disk(&mut self, x: [f64; 2]) -> Option<[f64; 3]> {
         let h = self.support;
-        let mut sum = [0.0; 3];
-        let mut wsum = 0.0;
-        let mut b = [0.0; 6];
         for c in self.centres.iter_mut() {
-            let (dx, dy) = ((x[0] - c.at[0]) / h, (x[1] - c.at[1]) / h);
-            let phi = wendland_c2((dx * dx + dy * dy).sqrt(), 1.0);
-            if phi <= 0.0 || c.samples == 0 {
-                continue;
+            if c.samples > 0 && dist(x, c.at) < h {
+                Self::solve(self.basis, c);
             }
-            Self::solve(self.basis, c);
-            let Some(coef) = c.coef.as_ref() else { continue };
-            self.basis.eval(dx, dy, &mut b);
-            let bv = Vector6::from_column_slice(&b);
-            for (ch, s) in sum.iter_mut().enumerate() {
-                *s += phi * coef.row(ch).dot(&bv.transpose());
-            }
-            wsum += phi;
         }
-        (wsum > 0.0).then(|| sum.map(|s| s / wsum))
+        blend(self.basis, h, x, self.centres.iter().map(|c| (c.at, if c.samples == 0 { None } else { c.coef.as_ref().map(|m| std::array::from_fn(|ch| std::array::from_fn(|t| m[(ch, t)]))) })))
+    }
+
+    /// Every centre's solved coefficients (`[channel][term]`, terms past the basis 0)
+    /// and its summed weight (0: no data, the centre takes no part), in layout order:
+    /// what the SLF file stores.
+    pub fn solved_centres(&mut self) -> Vec<([[f64; 6]; 3], f64)> {
+        let basis = self.basis;
+        self.centres
+            .iter_mut()
+            .map(|c| {
+                if c.samples == 0 {
+                    return ([[0.0; 6]; 3], 0.0);
+                }
+                Self::solve(basis, c);
+                let m = c.coef.as_ref().expect("solved above");
+                (std::array::from_fn(|ch| std::array::from_fn(|t| m[(ch, t)])), c.weight)
+            })
+            .collect()
     }
 
     /// Samples seen by the best-covered centre (a cheap measure of how much data there is).

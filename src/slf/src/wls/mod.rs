@@ -26,7 +26,7 @@ mod tests;
 pub use basis::Basis;
 pub use disk::{direction_from_disk, disk_from_direction};
 pub use error::WlsError;
-pub use fit::{PointFit, PointFitConfig};
+pub use fit::{blend, PointFit, PointFitConfig};
 pub use layout::{centres, Layout};
 pub use quadtree::{AdaptiveConfig, QuadtreeFit};
 pub use wendland::wendland_c2;
