@@ -14,5 +14,6 @@ pub mod real_devices;
 pub mod records;
 pub mod rig_state;
 pub mod runner;
+pub mod slf_render;
 pub mod twin_devices;
 pub mod twin_world;

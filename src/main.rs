@@ -30,6 +30,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => cli::bench_cmd::run(a),
         Command::ExportScene(a) => cli::export_cmd::run(a, g),
         Command::Sim(a) => cli::sim_cmd::run(a),
+        Command::Render(a) => cli::render_cmd::run(a),
     };
     match result {
         Ok(code) => code,

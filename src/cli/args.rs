@@ -62,6 +62,29 @@ pub enum Command {
     ExportScene(ExportArgs),
     /// Run a device simulator on its own, on wall time (for trying a driver or another program against it).
     Sim(SimArgs),
+    /// Render an SLF (a run's `slf/` folder, docs/slf-format.md) from given views, headless, to EXR and PNG.
+    Render(RenderArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The SLF folder (the one holding `slf.json`), or a run folder with an `slf/` in it.
+    pub slf: PathBuf,
+    /// A view as `AZIMUTH_DEG,ELEVATION_DEG` in the object's frame (z up); repeat for more.
+    #[arg(long = "view", value_name = "AZ_DEG,EL_DEG", default_value = "30,35", allow_hyphen_values = true)]
+    pub views: Vec<String>,
+    /// Image width and height.
+    #[arg(long, default_value_t = 512)]
+    pub size_px: u32,
+    /// The camera's distance from the object's centre, in bounding radii.
+    #[arg(long, default_value_t = 4.0)]
+    pub distance_rel: f64,
+    /// Exposure for the PNG preview (the EXR is linear and unscaled).
+    #[arg(long, default_value_t = 1.0)]
+    pub png_exposure: f64,
+    /// The folder to write `view-<k>.exr` and `view-<k>.png` into (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Args)]

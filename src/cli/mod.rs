@@ -9,6 +9,7 @@ pub mod export_cmd;
 pub mod load;
 pub mod logging;
 pub mod plan_cmd;
+pub mod render_cmd;
 pub mod report;
 pub mod run_cmd;
 pub mod sim_cmd;

@@ -6,5 +6,6 @@ mod control;
 mod crash;
 mod errors;
 mod real_rig;
+mod render;
 mod report;
 mod sim;
