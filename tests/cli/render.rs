@@ -18,31 +18,11 @@ fn unit(v: [f64; 3]) -> [f64; 3] {
     v.map(|x| x / n)
 }
 
-fn sphere(rings: usize, segments: usize) -> SurfaceGeometry {
-    let mut p = vec![[0.0, 0.0, 1.0]];
-    for i in 1..rings {
-        let t = std::f64::consts::PI * i as f64 / rings as f64;
-        for j in 0..segments {
-            let f = 2.0 * std::f64::consts::PI * j as f64 / segments as f64;
-            p.push([t.sin() * f.cos(), t.sin() * f.sin(), t.cos()]);
-        }
-    }
-    p.push([0.0, 0.0, -1.0]);
-    let last = p.len() as u32 - 1;
-    let at = |i: usize, j: usize| (1 + (i - 1) * segments + j % segments) as u32;
-    let mut tris = Vec::new();
-    for j in 0..segments {
-        tris.push([0, at(1, j), at(1, j + 1)]);
-        tris.push([last, at(rings - 1, j + 1), at(rings - 1, j)]);
-    }
-    for i in 1..rings - 1 {
-        for j in 0..segments {
-            tris.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-            tris.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-        }
-    }
-    let normals = p.clone();
-    SurfaceGeometry::new(p, &normals, tris).unwrap()
+/// The scene crate's UV sphere (radius 1) as the SLF core's surface.
+fn sphere(rings: u32, segments: u32) -> SurfaceGeometry {
+    let mesh = vilcap_scene::mesh::builtin::uv_sphere(1.0, segments, rings);
+    let normals = mesh.normals.clone().expect("the built-in sphere has normals");
+    SurfaceGeometry::new(mesh.positions_m, &normals, mesh.triangles).unwrap()
 }
 
 fn write_slf(dir: &std::path::Path) {
