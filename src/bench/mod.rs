@@ -3,6 +3,7 @@
 pub mod calibration;
 pub mod calibration_colour;
 pub mod calibration_kinematics;
+pub mod calibration_screen;
 pub mod calibration_views;
 pub mod drivers;
 pub mod drivers_board;

@@ -36,6 +36,10 @@ pub enum CalibrateError {
     /// An iterative fit stopped at its iteration limit before it converged.
     #[error("{quantity}: no convergence after {iterations} iterations ({reason})")]
     NotConverged { quantity: &'static str, iterations: usize, reason: String },
+    /// The measured geometry does not determine the answer (points on a line, a plane
+    /// seen edge-on, two screen planes too near parallel to give a fold).
+    #[error("degenerate geometry: {reason}")]
+    DegenerateGeometry { reason: String },
 }
 
 impl CalibrateError {

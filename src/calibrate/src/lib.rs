@@ -27,6 +27,10 @@
 //!   board's pose at encoder zero, from encoder readings and tracked board poses
 //!   (Levenberg–Marquardt, gauge fixed explicitly), with [`with_encoder_offsets`] and
 //!   [`reframe_kinematics`] to re-express the result for another zero or frame.
+//! - [`calibrate_planar_screen`]: the screen's planes and one homography projector px →
+//!   plane metres per plane (the fold of a corner screen found) from one camera position
+//!   that sees the tracking board, a printed sheet on each plane and projected fiducials
+//!   (the seed's §5.2.1 without its hand-measured projected size).
 
 mod colour;
 mod coverage;
@@ -38,6 +42,7 @@ mod intrinsics_yaml;
 mod kinematics;
 mod photon;
 mod projection;
+mod screen;
 
 pub use colour::{
     drives_for_camera_light, fit_camera_from_probe, fit_projector_colour, primaries_from_camera, ColourDrives, ColourFit, ColourResiduals, ColourSweep,
@@ -53,6 +58,7 @@ pub use kinematics::{
 };
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
+pub use screen::{calibrate_planar_screen, PlanarScreenFit, PlanarScreenInput, PlaneResidual, ProjectedPoint, MIN_FOLD_ANGLE_RAD, MIN_SCREEN_POINTS_PER_PLANE, OUTLIER_FACTOR, OUTLIER_FLOOR_M};
 
 #[cfg(test)]
 mod tests;

@@ -3,3 +3,4 @@ mod intrinsics_yaml;
 mod photon;
 mod colour;
 mod kinematics;
+mod screen;
