@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 # against its fake camera (aravis-tools); board poses use Debian's OpenCV; the
 # fullscreen projector window is tested under Xvfb (winit loads the X11 libraries at run
 # time).
-packages=(pkg-config libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1 blender-data
+packages=(pkg-config glmark2-data libudev-dev clang libclang-dev libapriltag-dev apriltag mesa-vulkan-drivers libvulkan1 blender-data
   libaravis-dev libusb-1.0-0-dev aravis-tools aravis-tools-cli libopencv-dev
   xvfb x11-xkb-utils xfonts-base libx11-6 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libxkbcommon-x11-0)
 missing=()

@@ -17,6 +17,7 @@ pub mod illumination_rig;
 pub mod slf;
 pub mod slf_data;
 pub mod slf_heldout;
+pub mod slf_speed;
 pub mod twin;
 
 pub use figure::{Bound, Figure, Kind};

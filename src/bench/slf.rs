@@ -21,8 +21,9 @@ pub const MIN_ELEVATION_RAD: f64 = 0.17;
 /// The views of the SVD's complete patch (see `figures`).
 pub const CAP_MIN_ELEVATION_RAD: f64 = 0.70;
 
-pub fn figures(accuracy: bool, _timing: bool) -> Result<Vec<Figure>, String> {
+pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     let mut out = Vec::new();
+    out.extend(crate::bench::slf_speed::figures(accuracy, timing)?);
     if !accuracy {
         return Ok(out);
     }
@@ -65,7 +66,7 @@ pub fn figures(accuracy: bool, _timing: bool) -> Result<Vec<Figure>, String> {
 
     // [imputation_error_ratio] is not printed yet: with the twin's masks (borrowed from
     // partly seen vertices, ~30 % of entries hidden, mostly grazing views) the online
-    // SVD's fill gives about 1.7× the complete-data error against the 1.3×;
+    // SVD's fill gives about 1.8× the complete-data error against the 1.3×;
     // `imputation_check` measures it for whoever takes it further.
     Ok(out)
 }

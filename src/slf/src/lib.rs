@@ -11,7 +11,10 @@
 //!   adaptive quadtree construction.
 //! - `surface`: the SLF over a mesh, both representations behind one interface.
 //! - `format`: the SLF file (docs/slf-format.md), written as the SLF is built.
+//! - `sampling`: an HDR image into a `surface::VertexView` — projection through a
+//!   pinhole camera, visibility by a depth buffer of the mesh, masks, bilinear samples.
 
+pub mod sampling;
 pub mod format;
 pub mod surface;
 pub mod svd;

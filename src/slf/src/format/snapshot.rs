@@ -56,8 +56,8 @@ pub struct PartSnapshot {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlfSnapshot {
-    /// Counts the snapshots written while the SLF was built (a viewer reloads when it
-    /// changes).
+    /// Grows with every snapshot written while the SLF is built (a viewer reloads when
+    /// it changes); `PositionedField` uses the images taken in.
     pub sequence: u64,
     /// Images taken in, over all parts.
     pub images: u64,

@@ -21,4 +21,12 @@ pub enum SlfError {
     Svd { patch: usize, source: SvdError },
     #[error("{0}")]
     Config(String),
+    #[error("the camera's transform from the object: {0}")]
+    Transform(String),
+    #[error("the camera's intrinsics: {0}")]
+    Intrinsics(String),
+    #[error("the image is {image:?} px, the camera {camera:?}")]
+    ImageSize { camera: (usize, usize), image: (usize, usize) },
+    #[error("the image's {field} has {found} entries, its size {expected} pixels")]
+    ImageLength { field: &'static str, expected: usize, found: usize },
 }

@@ -12,13 +12,12 @@ pub struct PositionedField<F> {
     make: Box<dyn Fn() -> Result<F, SlfError> + Send>,
     parts: BTreeMap<String, F>,
     images: u64,
-    snapshots: u64,
 }
 
 impl<F: SurfaceLightField> PositionedField<F> {
     /// `make` builds an empty field for a position seen for the first time.
     pub fn new(make: impl Fn() -> Result<F, SlfError> + Send + 'static) -> Self {
-        PositionedField { make: Box::new(make), parts: BTreeMap::new(), images: 0, snapshots: 0 }
+        PositionedField { make: Box::new(make), parts: BTreeMap::new(), images: 0 }
     }
 
     pub fn incorporate(&mut self, camera_position: &str, view: &VertexView) -> Result<(), SlfError> {
@@ -30,8 +29,9 @@ impl<F: SurfaceLightField> PositionedField<F> {
         Ok(())
     }
 
-    /// Everything so far as the SLF file stores it; each call counts one more snapshot.
-    /// `None` before any image (there is no geometry to write yet).
+    /// Everything so far as the SLF file stores it, its sequence the images taken in (so
+    /// a resumed run that took the same images in writes the same file). `None` before
+    /// any image (there is no geometry to write yet).
     pub fn snapshot(&mut self) -> Result<Option<crate::format::SlfSnapshot>, SlfError> {
         let Some(first) = self.parts.values().next() else { return Ok(None) };
         let geometry = first.geometry().snapshot();
@@ -39,8 +39,7 @@ impl<F: SurfaceLightField> PositionedField<F> {
         for (camera_position, field) in self.parts.iter_mut() {
             parts.push(crate::format::PartSnapshot { camera_position: camera_position.clone(), model: field.snapshot_model()? });
         }
-        self.snapshots += 1;
-        Ok(Some(crate::format::SlfSnapshot { sequence: self.snapshots, images: self.images, geometry, parts }))
+        Ok(Some(crate::format::SlfSnapshot { sequence: self.images, images: self.images, geometry, parts }))
     }
 
     pub fn finish(&mut self) -> Result<(), SlfError> {

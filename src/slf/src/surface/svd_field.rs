@@ -41,6 +41,34 @@ struct Patch {
     map_stale: bool,
 }
 
+/// Below this many patches a thread costs more than it saves.
+const MIN_PATCHES_PER_THREAD: usize = 256;
+
+/// Patches `first ..` (as many as `patches` holds) take their columns from `view`.
+fn incorporate_patches(patches: &mut [Patch], first: usize, view: &VertexView) -> Result<(), SlfError> {
+    for (k, p) in patches.iter_mut().enumerate() {
+        let id = first + k;
+        if !p.vertices.iter().any(|v| view.seen[*v as usize]) {
+            continue;
+        }
+        let Some(dir) = p.frame.view_direction(p.centroid_m, view.eye_m) else { continue };
+        let Some(at) = disk_from_direction(dir) else { continue };
+        let mut column = Vec::with_capacity(3 * p.vertices.len());
+        let mut known = Vec::with_capacity(3 * p.vertices.len());
+        for v in &p.vertices {
+            let seen = view.seen[*v as usize];
+            for c in 0..3 {
+                column.push(if seen { view.radiance[*v as usize][c] as f32 } else { 0.0 });
+                known.push(seen);
+            }
+        }
+        p.svd.update_masked(view.image, &column, &known).map_err(|source| SlfError::Svd { patch: id, source })?;
+        p.images.push((view.image, at));
+        p.map_stale = true;
+    }
+    Ok(())
+}
+
 pub struct SvdField {
     geometry: SurfaceGeometry,
     config: SvdFieldConfig,
@@ -102,28 +130,21 @@ impl SvdField {
 }
 
 impl SurfaceLightField for SvdField {
+    /// The patches are independent: one contiguous range of them per core. On an
+    /// error each range stops at its first; the lowest range's is returned.
     fn incorporate(&mut self, view: &VertexView) -> Result<(), SlfError> {
         view.check(self.geometry.vertex_count())?;
-        for (id, p) in self.patches.iter_mut().enumerate() {
-            if !p.vertices.iter().any(|v| view.seen[*v as usize]) {
-                continue;
-            }
-            let Some(dir) = p.frame.view_direction(p.centroid_m, view.eye_m) else { continue };
-            let Some(at) = disk_from_direction(dir) else { continue };
-            let mut column = Vec::with_capacity(3 * p.vertices.len());
-            let mut known = Vec::with_capacity(3 * p.vertices.len());
-            for v in &p.vertices {
-                let seen = view.seen[*v as usize];
-                for c in 0..3 {
-                    column.push(if seen { view.radiance[*v as usize][c] as f32 } else { 0.0 });
-                    known.push(seen);
-                }
-            }
-            p.svd.update_masked(view.image, &column, &known).map_err(|source| SlfError::Svd { patch: id, source })?;
-            p.images.push((view.image, at));
-            p.map_stale = true;
+        let n = self.patches.len();
+        let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / MIN_PATCHES_PER_THREAD).max(1);
+        if threads == 1 {
+            return incorporate_patches(&mut self.patches, 0, view);
         }
-        Ok(())
+        let chunk = n.div_ceil(threads);
+        let results: Vec<Result<(), SlfError>> = std::thread::scope(|s| {
+            let handles: Vec<_> = self.patches.chunks_mut(chunk).enumerate().map(|(k, patches)| s.spawn(move || incorporate_patches(patches, k * chunk, view))).collect();
+            handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+        });
+        results.into_iter().collect()
     }
 
     fn finish(&mut self) -> Result<(), SlfError> {

@@ -44,6 +44,32 @@ impl PointModel {
     }
 }
 
+/// Below this many vertices a thread costs more than it saves.
+const MIN_VERTICES_PER_THREAD: usize = 2048;
+
+/// Vertices `first ..` (as many as `points` holds) take their samples from `view`.
+fn incorporate_range(points: &mut [Option<PointModel>], first: usize, geometry: &SurfaceGeometry, config: &PointModelConfig, view: &VertexView) -> Result<(), SlfError> {
+    for (k, slot) in points.iter_mut().enumerate() {
+        let vertex = first + k;
+        if !view.seen[vertex] {
+            continue;
+        }
+        let frame = &geometry.frames[vertex];
+        let Some(dir) = frame.view_direction(geometry.positions_m[vertex], view.eye_m) else { continue };
+        // Seen from behind its own tangent plane: a visibility test let through a
+        // grazing sample; the function is not defined there.
+        if dir[2] <= 0.0 {
+            continue;
+        }
+        let point = match slot {
+            Some(p) => p,
+            slot => slot.insert(PointModel::new(config).map_err(|e| SlfError::Config(e.to_string()))?),
+        };
+        point.add(dir, view.radiance[vertex]).map_err(|source| SlfError::Wls { image: view.image, vertex, source })?;
+    }
+    Ok(())
+}
+
 pub struct WlsField {
     geometry: SurfaceGeometry,
     config: PointModelConfig,
@@ -62,26 +88,22 @@ impl WlsField {
 }
 
 impl SurfaceLightField for WlsField {
+    /// The vertices are independent: the mesh is split into one contiguous range per
+    /// core. On an error each range stops at its first; the lowest range's is returned.
     fn incorporate(&mut self, view: &VertexView) -> Result<(), SlfError> {
         view.check(self.geometry.vertex_count())?;
-        for vertex in 0..self.geometry.vertex_count() {
-            if !view.seen[vertex] {
-                continue;
-            }
-            let frame = &self.geometry.frames[vertex];
-            let Some(dir) = frame.view_direction(self.geometry.positions_m[vertex], view.eye_m) else { continue };
-            // Seen from behind its own tangent plane: a visibility test let through a
-            // grazing sample; the function is not defined there.
-            if dir[2] <= 0.0 {
-                continue;
-            }
-            let point = match &mut self.points[vertex] {
-                Some(p) => p,
-                slot => slot.insert(PointModel::new(&self.config).map_err(|e| SlfError::Config(e.to_string()))?),
-            };
-            point.add(dir, view.radiance[vertex]).map_err(|source| SlfError::Wls { image: view.image, vertex, source })?;
+        let n = self.geometry.vertex_count();
+        let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(n / MIN_VERTICES_PER_THREAD).max(1);
+        let (geometry, config) = (&self.geometry, &self.config);
+        if threads == 1 {
+            return incorporate_range(&mut self.points, 0, geometry, config, view);
         }
-        Ok(())
+        let chunk = n.div_ceil(threads);
+        let results: Vec<Result<(), SlfError>> = std::thread::scope(|s| {
+            let handles: Vec<_> = self.points.chunks_mut(chunk).enumerate().map(|(k, points)| s.spawn(move || incorporate_range(points, k * chunk, geometry, config, view))).collect();
+            handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+        });
+        results.into_iter().collect()
     }
 
     fn finish(&mut self) -> Result<(), SlfError> {

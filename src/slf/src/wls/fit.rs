@@ -15,7 +15,7 @@
 //! mean) rather than extrapolating a badly determined polynomial; a centre with no
 //! samples takes no part.
 
-use nalgebra::{Matrix3x6, Matrix6};
+use nalgebra::{DMatrix, DVector};
 
 use super::basis::Basis;
 use super::disk::disk_from_direction;
@@ -30,22 +30,27 @@ pub struct PointFitConfig {
     pub centres: Vec<[f64; 2]>,
 }
 
-#[derive(Debug, Clone)]
-struct Centre {
-    at: [f64; 2],
-    a: Matrix6<f64>,
-    f: Matrix3x6<f64>,
-    weight: f64,
-    samples: u32,
-    /// Solved coefficients per channel (rows), if current.
-    coef: Option<Matrix3x6<f64>>,
-}
-
+/// Each centre's normal equations, packed: the lower triangle of `A` (row-major,
+/// `n(n+1)/2` entries), then `F` (`3 × n`, channel-major), then the summed weight — for
+/// the linear basis 16 values a centre, so a 35 000-vertex mesh with 64 centres a vertex
+/// holds its fits in under 300 MB. Coefficients are solved when evaluated (a 3 × 3 or
+/// 6 × 6 Cholesky), not stored.
 #[derive(Debug, Clone)]
 pub struct PointFit {
     basis: Basis,
     support: f64,
-    centres: Vec<Centre>,
+    at: Vec<[f64; 2]>,
+    /// `stride` values per centre (see above).
+    sums: Vec<f64>,
+    samples: Vec<u32>,
+}
+
+fn packed_len(n: usize) -> usize {
+    n * (n + 1) / 2
+}
+
+fn stride(n: usize) -> usize {
+    packed_len(n) + 3 * n + 1
 }
 
 /// The partition of unity at disk position `x`: `Σ φᵢ pᵢ(x) / Σ φᵢ` over the centres
@@ -88,12 +93,8 @@ impl PointFit {
         if config.centres.is_empty() {
             return Err(WlsError::Layout(0));
         }
-        let centres = config
-            .centres
-            .iter()
-            .map(|c| Centre { at: *c, a: Matrix6::zeros(), f: Matrix3x6::zeros(), weight: 0.0, samples: 0, coef: None })
-            .collect();
-        Ok(PointFit { basis: config.basis, support: config.support, centres })
+        let count = config.centres.len();
+        Ok(PointFit { basis: config.basis, support: config.support, sums: vec![0.0; count * stride(config.basis.len())], samples: vec![0; count], at: config.centres })
     }
 
     /// Add one observation: the view direction in the point's local frame (z = normal)
@@ -110,58 +111,76 @@ impl PointFit {
     pub(super) fn add_disk(&mut self, x: [f64; 2], value: [f64; 3], weight: f64) {
         let h = self.support;
         let n = self.basis.len();
+        let (pl, st) = (packed_len(n), stride(n));
         let mut b = [0.0; 6];
-        for c in self.centres.iter_mut() {
-            let (dx, dy) = ((x[0] - c.at[0]) / h, (x[1] - c.at[1]) / h);
-            let phi = wendland_c2((dx * dx + dy * dy).sqrt(), 1.0) * weight;
+        for (k, at) in self.at.iter().enumerate() {
+            let (dx, dy) = ((x[0] - at[0]) / h, (x[1] - at[1]) / h);
+            let r2 = dx * dx + dy * dy;
+            // Outside the support (most centres): no weight, nothing to do.
+            if !(r2 < 1.0) {
+                continue;
+            }
+            let phi = wendland_c2(r2.sqrt(), 1.0) * weight;
             if phi <= 0.0 {
                 continue;
             }
             self.basis.eval(dx, dy, &mut b);
+            let c = &mut self.sums[k * st..(k + 1) * st];
+            let mut idx = 0;
             for i in 0..n {
-                for j in 0..n {
-                    c.a[(i, j)] += phi * b[i] * b[j];
-                }
-                for (ch, v) in value.iter().enumerate() {
-                    c.f[(ch, i)] += phi * b[i] * v;
+                let pb = phi * b[i];
+                for bj in &b[..=i] {
+                    c[idx] += pb * bj;
+                    idx += 1;
                 }
             }
-            c.weight += phi;
-            c.samples += 1;
-            c.coef = None;
+            for (ch, v) in value.iter().enumerate() {
+                for i in 0..n {
+                    c[pl + ch * n + i] += phi * b[i] * v;
+                }
+            }
+            c[st - 1] += phi;
+            self.samples[k] += 1;
         }
     }
 
-    fn solve(basis: Basis, c: &mut Centre) {
-        if c.coef.is_some() || c.samples == 0 {
-            return;
+    /// Centre `k`'s coefficients (`[channel][term]`, terms past the basis 0); `None`
+    /// when it has no samples.
+    fn solve(&self, k: usize) -> Option<[[f64; 6]; 3]> {
+        let samples = self.samples[k];
+        if samples == 0 {
+            return None;
         }
-        let n = basis.len();
-        let mut coef = Matrix3x6::zeros();
-        let solved = c.samples >= SAMPLES_PER_BASIS_FUNCTION * n as u32 && {
-            let a = c.a.view((0, 0), (n, n)).into_owned();
+        let n = self.basis.len();
+        let (pl, st) = (packed_len(n), stride(n));
+        let c = &self.sums[k * st..(k + 1) * st];
+        let weight = c[st - 1];
+        let mut coef = [[0.0; 6]; 3];
+        let solved = samples >= SAMPLES_PER_BASIS_FUNCTION * n as u32 && {
+            let a = DMatrix::from_fn(n, n, |i, j| {
+                let (i, j) = if i >= j { (i, j) } else { (j, i) };
+                c[packed_len(i) + j]
+            });
             match a.cholesky() {
                 Some(chol) => {
-                    for ch in 0..3 {
-                        let rhs = c.f.row(ch).columns(0, n).transpose().into_owned();
+                    for (ch, row) in coef.iter_mut().enumerate() {
+                        let rhs = DVector::from_column_slice(&c[pl + ch * n..pl + (ch + 1) * n]);
                         let x = chol.solve(&rhs);
-                        for i in 0..n {
-                            coef[(ch, i)] = x[i];
-                        }
+                        row[..n].copy_from_slice(x.as_slice());
                     }
-                    coef.iter().all(|v| v.is_finite())
+                    coef.iter().flatten().all(|v| v.is_finite())
                 }
                 None => false,
             }
         };
         if !solved {
             // The weighted mean: the constant term of the same fit.
-            coef = Matrix3x6::zeros();
-            for ch in 0..3 {
-                coef[(ch, 0)] = c.f[(ch, 0)] / c.weight;
+            coef = [[0.0; 6]; 3];
+            for (ch, row) in coef.iter_mut().enumerate() {
+                row[0] = c[pl + ch * n] / weight;
             }
         }
-        c.coef = Some(coef);
+        Some(coef)
     }
 
     /// The fitted radiance toward `local_dir`; `None` where no centre near it has data.
@@ -172,34 +191,19 @@ impl PointFit {
 
     pub(super) fn eval_disk(&mut self, x: [f64; 2]) -> Option<[f64; 3]> {
         let h = self.support;
-        for c in self.centres.iter_mut() {
-            if c.samples > 0 && dist(x, c.at) < h {
-                Self::solve(self.basis, c);
-            }
-        }
-        blend(self.basis, h, x, self.centres.iter().map(|c| (c.at, if c.samples == 0 { None } else { c.coef.as_ref().map(|m| std::array::from_fn(|ch| std::array::from_fn(|t| m[(ch, t)]))) })))
+        blend(self.basis, h, x, self.at.iter().enumerate().map(|(k, at)| (*at, if dist(x, *at) < h { self.solve(k) } else { None })))
     }
 
     /// Every centre's solved coefficients (`[channel][term]`, terms past the basis 0)
     /// and its summed weight (0: no data, the centre takes no part), in layout order:
     /// what the SLF file stores.
     pub fn solved_centres(&mut self) -> Vec<([[f64; 6]; 3], f64)> {
-        let basis = self.basis;
-        self.centres
-            .iter_mut()
-            .map(|c| {
-                if c.samples == 0 {
-                    return ([[0.0; 6]; 3], 0.0);
-                }
-                Self::solve(basis, c);
-                let m = c.coef.as_ref().expect("solved above");
-                (std::array::from_fn(|ch| std::array::from_fn(|t| m[(ch, t)])), c.weight)
-            })
-            .collect()
+        let st = stride(self.basis.len());
+        (0..self.at.len()).map(|k| self.solve(k).map_or(([[0.0; 6]; 3], 0.0), |coef| (coef, self.sums[(k + 1) * st - 1]))).collect()
     }
 
     /// Samples seen by the best-covered centre (a cheap measure of how much data there is).
     pub fn max_centre_samples(&self) -> u32 {
-        self.centres.iter().map(|c| c.samples).max().unwrap_or(0)
+        self.samples.iter().copied().max().unwrap_or(0)
     }
 }
