@@ -15,5 +15,6 @@ pub mod records;
 pub mod rig_state;
 pub mod runner;
 pub mod slf_render;
+pub mod slf_stream;
 pub mod twin_devices;
 pub mod twin_world;

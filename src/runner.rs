@@ -127,6 +127,7 @@ struct Devices {
     clock: Arc<dyn Clock>,
     virtual_clock: Option<VirtualClock>,
     composer: Option<Box<dyn crate::engine::PatternComposer>>,
+    pose_sink: Option<Box<dyn crate::engine::PoseSink>>,
 }
 
 /// What a dry run simulates: which simulator, and for the twin the rig's resolved
@@ -138,6 +139,8 @@ struct DryRunSim<'a> {
     threads: usize,
     /// The plan's probe, when its patterns show one.
     probe: Option<&'a crate::plan::PlanProbe>,
+    /// The run whose committed poses stream into an SLF (twin runs of a session only).
+    slf_run: Option<&'a RunDir>,
 }
 
 /// The devices a rig names. A dry run simulates every one on a virtual clock (plain,
@@ -172,12 +175,21 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
             }
             None => None,
         };
+        // The twin's runs leave an SLF of their pose images in the run folder.
+        let pose_sink = match (dry.simulator, dry.world, dry.slf_run) {
+            (DrySimulator::Twin, Some(world), Some(run)) => {
+                let stream = crate::slf_stream::SlfStream::for_twin(rig, world, run).map_err(|e| RunError::Rig(format!("rig {}: the SLF of the run: {e}", rig.name)))?;
+                Some(Box::new(stream) as Box<dyn crate::engine::PoseSink>)
+            }
+            _ => None,
+        };
         return Ok(Devices {
             set: DeviceSet { pan_tilt: sim.pan_tilt, projector: sim.projector, cameras: sim.cameras },
             sim: Some(sim.handles),
             clock,
             virtual_clock: Some(vc),
             composer,
+            pose_sink,
         });
     }
     // A capture runs on the wall clock, with every device's traffic in the run's wire log.
@@ -196,6 +208,7 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
         clock,
         virtual_clock: None,
         composer: None,
+        pose_sink: None,
     })
 }
 
@@ -241,7 +254,7 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
             rig.rig.name
         )));
     }
-    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref() };
+    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref(), slf_run: Some(&run) };
     let devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
     tracing::info!("{}", if dry_run { format!("dry run on {}", simulator.describe()) } else { "capture on the rig's devices".to_string() });
     let name = run.name.clone();
@@ -272,6 +285,7 @@ fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, mut o
         dry_run,
         threads: opts.threads,
         composer: d.composer,
+        pose_sink: d.pose_sink,
     };
     (setup, d.sim, d.clock)
 }
@@ -323,6 +337,8 @@ fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64
         threads,
         // Making a rig safe shows no pattern; only a resumed run composes.
         probe: opts.and(plan_file.plan.probe.as_ref()),
+        // ... and only a resumed run goes on building its SLF.
+        slf_run: opts.is_some().then_some(run),
     };
     devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))
 }

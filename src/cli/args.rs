@@ -79,9 +79,10 @@ pub struct RenderArgs {
     /// The camera's distance from the object's centre, in bounding radii.
     #[arg(long, default_value_t = 4.0)]
     pub distance_rel: f64,
-    /// Exposure for the PNG preview (the EXR is linear and unscaled).
-    #[arg(long, default_value_t = 1.0)]
-    pub png_exposure: f64,
+    /// Exposure for the PNG preview (the EXR is linear and unscaled); by default the
+    /// object's median radiance maps to mid-grey.
+    #[arg(long)]
+    pub png_exposure: Option<f64>,
     /// The folder to write `view-<k>.exr` and `view-<k>.png` into (created if missing).
     #[arg(long)]
     pub out: PathBuf,

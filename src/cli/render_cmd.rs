@@ -47,11 +47,24 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         let exr = args.out.join(format!("view-{k}.exr"));
         write_rgb_exr(&exr, image.width_px as usize, image.height_px as usize, &image.rgb).with_context(|| format!("writing {}", exr.display()))?;
         let png = args.out.join(format!("view-{k}.png"));
-        write_png(&png, &image, args.png_exposure)?;
+        let exposure = args.png_exposure.unwrap_or_else(|| auto_exposure(&image));
+        write_png(&png, &image, exposure)?;
         let object = image.object.iter().filter(|o| **o).count();
         println!("view {k} (azimuth {:.1}°, elevation {:.1}°): {} ({object} object pixels, {} without data), {}", az.to_degrees(), el.to_degrees(), exr.display(), image.holes, png.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The exposure that maps the median of the object's lit pixels (green) to 1, which
+/// Reinhard's curve shows at half brightness.
+fn auto_exposure(image: &vilcap::slf_render::SlfImage) -> f64 {
+    let mut lit: Vec<f32> = image.rgb.iter().map(|p| p[1]).filter(|g| *g > 0.0 && g.is_finite()).collect();
+    if lit.is_empty() {
+        return 1.0;
+    }
+    let mid = lit.len() / 2;
+    let (_, median, _) = lit.select_nth_unstable_by(mid, f32::total_cmp);
+    1.0 / *median as f64
 }
 
 /// Reinhard's `x / (1 + x)` after the exposure, then sRGB's curve.

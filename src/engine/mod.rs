@@ -8,11 +8,13 @@ pub mod devices;
 pub mod frame_sync;
 pub mod lamp;
 pub mod latency;
+pub mod pose_sink;
 pub mod replay;
 pub mod session;
 pub mod state;
 
 pub use compose_hook::PatternComposer;
+pub use pose_sink::{CommittedPose, PoseSink};
 pub use control::{send_to_file, ControlAction, ControlInbox, ControlRequest};
 pub use devices::DeviceSet;
 pub use session::{

@@ -14,6 +14,8 @@ impl Session {
         mut card_rates: BTreeMap<String, Vec<Option<f64>>>,
         mut events: Vec<EventDoc>,
     ) -> Flow<PoseEnd> {
+        // Kept for the pose sink, which sees them only once they are committed.
+        let mut results = Vec::new();
         for (camera, mut acc) in accumulators {
             let card_rates = card_rates.remove(&camera).unwrap_or_default();
             let lamp_factor = self.lamp_factor(&camera, &card_rates);
@@ -64,6 +66,9 @@ impl Session {
                     clock: self.clock.now(),
                 },
             });
+            if self.pose_sink.is_some() {
+                results.push((camera, result));
+            }
         }
         let pan_tilt = match rig.pan_tilt.position() {
             Ok(p) => p,
@@ -90,6 +95,25 @@ impl Session {
         self.p.last_pan_tilt = Some(pan_tilt);
         self.remember(pan_tilt, ApproachDirection::FromBelow);
         crate::crash::point("engine.after-commit");
+        if let Some(sink) = self.pose_sink.as_mut() {
+            for (camera, r) in &results {
+                let committed = crate::engine::CommittedPose {
+                    pose_index: pose.index,
+                    camera,
+                    pan_tilt,
+                    width: r.width,
+                    height: r.height,
+                    value: &r.value,
+                    valid: &r.valid,
+                    variance: &r.variance,
+                };
+                // Derived data: the records stand whatever the sink does; its failure is
+                // reported, and the SLF says how many images it holds.
+                if let Err(e) = sink.committed(&committed) {
+                    tracing::error!("pose {} {camera}: not added to the SLF: {e}", pose.index);
+                }
+            }
+        }
         self.manifest(run_state(self.machine.state()), None)?;
         Ok(PoseEnd::Committed)
     }

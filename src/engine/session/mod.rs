@@ -108,6 +108,8 @@ pub struct SessionSetup {
     pub threads: usize,
     /// Composes the frames of probe patterns (none: the plan has none).
     pub composer: Option<Box<dyn crate::engine::PatternComposer>>,
+    /// Takes each committed pose's images (none: nothing is built from them).
+    pub pose_sink: Option<Box<dyn crate::engine::PoseSink>>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -159,6 +161,7 @@ pub struct Session {
     noise: NoiseModel,
     threads: usize,
     composer: std::sync::Mutex<Option<Box<dyn crate::engine::PatternComposer>>>,
+    pose_sink: Option<Box<dyn crate::engine::PoseSink>>,
     /// The rig's `[sync]` (none: frames are not checked), or why it cannot be used.
     sync: Result<Option<crate::engine::frame_sync::FrameSync>, String>,
 }
@@ -245,6 +248,7 @@ impl Session {
             },
             threads: setup.threads,
             composer: std::sync::Mutex::new(setup.composer),
+            pose_sink: setup.pose_sink,
             sync,
         };
         (s, setup.devices, setup.software, setup.dry_run)
