@@ -13,6 +13,7 @@
 //! pose result files, in the order they were committed, so its SLF is the one an
 //! uninterrupted run would have built.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
@@ -22,10 +23,11 @@ use vilcap_scene::rig::RigFile;
 use vilcap_scene::world::World;
 use vilcap_slf::format::write_snapshot;
 use vilcap_slf::sampling::{HdrImage, Intrinsics, PinholeCamera, RigidTransform, Sampler, SamplingConfig};
-use vilcap_slf::surface::{PointModelConfig, PositionedField, SurfaceGeometry, WlsField};
+use vilcap_slf::surface::{PointModelConfig, PositionedField, QualityConfig, QualityTracker, SurfaceGeometry, SurfaceLightField, WlsField};
 use vilcap_slf::wls::{centres, Basis, Layout, PointFitConfig};
 
 use crate::engine::{CommittedPose, PoseSink};
+use crate::plan::View;
 use crate::records::{read_exr_channels, read_journal, Document, EventData, RunDir};
 
 /// Where in a run folder the SLF lives.
@@ -102,6 +104,8 @@ pub struct SlfStream {
     rig: SlfRig,
     sampler: Sampler,
     field: PositionedField<WlsField>,
+    /// The quality heuristic ψ per camera position (its partial SLF's).
+    quality: BTreeMap<String, QualityTracker>,
 }
 
 impl SlfStream {
@@ -114,7 +118,7 @@ impl SlfStream {
         let g = slf_rig.geometry.clone();
         let field = PositionedField::new(move || WlsField::new(g.clone(), config.clone()));
         let sampler = Sampler::new(SamplingConfig::default()).map_err(|e| e.to_string())?;
-        let mut stream = SlfStream { folder: run.abs(SLF_DIR), rig: slf_rig, sampler, field };
+        let mut stream = SlfStream { folder: run.abs(SLF_DIR), rig: slf_rig, sampler, field, quality: BTreeMap::new() };
         stream.take_in_committed(run)?;
         Ok(stream)
     }
@@ -167,6 +171,14 @@ impl SlfStream {
         let stats = self.sampler.sample(&self.rig.geometry, &pinhole, &image).map_err(|e| e.to_string())?;
         tracing::debug!("pose {} {}: {} of {} vertices seen ({} occluded, {} back-facing, {} outside, {} on invalid pixels)", pose.pose_index, pose.camera, stats.seen, stats.vertices, stats.occluded, stats.back_facing, stats.outside, stats.invalid_pixels);
         let view = self.sampler.view(pose.pose_index * cameras + index);
+        if !self.quality.contains_key(pose.camera) {
+            let tracker = QualityTracker::new(self.rig.geometry.clone(), QualityConfig::default()).map_err(|e| e.to_string())?;
+            self.quality.insert(pose.camera.to_string(), tracker);
+        }
+        let tracker = self.quality.get_mut(pose.camera).expect("inserted above");
+        // Scored against the partial SLF as it was before this image.
+        let mut part = self.field.part_mut(pose.camera);
+        tracker.observe(&view, |v| part.as_mut().and_then(|f| f.radiance(v, view.eye_m))).map_err(|e| e.to_string())?;
         self.field.incorporate(pose.camera, &view).map_err(|e| e.to_string())?;
         if write {
             self.write()?;
@@ -190,5 +202,25 @@ fn rigid(iso: &Isometry3<f64>) -> RigidTransform {
 impl PoseSink for SlfStream {
     fn committed(&mut self, pose: &CommittedPose) -> Result<(), String> {
         self.add(pose, true)
+    }
+
+    /// Per candidate, ψ summed over what each camera would see from its pose; a camera
+    /// position with no image yet sees ψ = its unsampled maximum.
+    fn view_scores(&mut self, candidates: &[View]) -> Option<Vec<f64>> {
+        let mut scores = Vec::with_capacity(candidates.len());
+        for view in candidates {
+            let pan_tilt = PanTiltPosition { pan_rad: view.pan_rad, tilt_rad: view.tilt_rad };
+            let mut score = 0.0;
+            for camera in &self.rig.cameras {
+                let pinhole = self.rig.pinhole(&camera.name, pan_tilt).ok()?;
+                let eye = pinhole.eye_m();
+                score += match self.quality.get(&camera.name) {
+                    Some(q) => q.view_score(eye),
+                    None => QualityTracker::new(self.rig.geometry.clone(), QualityConfig::default()).ok()?.view_score(eye),
+                };
+            }
+            scores.push(score);
+        }
+        Some(scores)
     }
 }

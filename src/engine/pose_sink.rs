@@ -22,4 +22,9 @@ pub struct CommittedPose<'a> {
 
 pub trait PoseSink: Send {
     fn committed(&mut self, pose: &CommittedPose) -> Result<(), String>;
+    /// How much an image from each candidate view would add (the adaptive segment's
+    /// `slf-quality` chooser); `None`: this sink cannot say.
+    fn view_scores(&mut self, _candidates: &[crate::plan::View]) -> Option<Vec<f64>> {
+        None
+    }
 }

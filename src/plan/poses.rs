@@ -73,6 +73,7 @@ pub fn segment_views(spec: &SegmentSpec, index: usize, rig: &LoadedRig, faults: 
             let candidates = checked_views(views_deg, rig, |kind, r| fault(kind, "views_deg", r))?;
             let chooser = match chooser {
                 ChooserEntry::FarthestFirst => ChooserKind::FarthestFirst,
+                ChooserEntry::SlfQuality => ChooserKind::SlfQuality,
             };
             Ok(SegmentViews::Adaptive { count: *count, candidates, chooser })
         }

@@ -130,6 +130,7 @@ impl SegmentKind {
 #[serde(rename_all = "kebab-case")]
 pub enum ChooserEntry {
     FarthestFirst,
+    SlfQuality,
 }
 
 /// A segment once its kind's keys are known to be there, still in degrees.

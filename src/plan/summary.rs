@@ -37,6 +37,7 @@ pub fn summary(plan: &Plan) -> String {
             Segment::Adaptive { count, candidates, chooser } => {
                 let chooser = match chooser {
                     ChooserKind::FarthestFirst => "farthest-first",
+                    ChooserKind::SlfQuality => "slf-quality",
                 };
                 let last = next_index + count.saturating_sub(1);
                 let _ = writeln!(

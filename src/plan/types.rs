@@ -111,6 +111,10 @@ pub enum ChooserKind {
     /// The candidate farthest (in angle) from every view captured so far; ties go to
     /// the lower index. Deterministic, so a dry run is reproducible.
     FarthestFirst,
+    /// The candidate whose camera would see the most of the SLF's quality heuristic ψ
+    /// (undersampled and still surprising surface, `vilcap_slf::surface::QualityTracker`);
+    /// farthest-first where the run builds no SLF. Deterministic too.
+    SlfQuality,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

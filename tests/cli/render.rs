@@ -226,3 +226,23 @@ fn a_run_killed_after_a_commit_resumes_to_the_slf_of_an_uninterrupted_run() {
     assert_eq!(names(&got), names(&expected));
     assert!(got == expected, "the resumed run's SLF differs from the uninterrupted run's");
 }
+
+#[test]
+fn an_adaptive_segment_chooses_by_the_slf_quality_heuristic_on_the_twin() {
+    let tmp = tempfile::tempdir().unwrap();
+    let seq = tmp.path().join("adaptive.toml");
+    // Two views from one side, then one of a candidate beside them and one opposite:
+    // the object's far side is unsampled, so ψ points there.
+    let text = TWO_POSES_ON_THE_TWIN.replace("name = \"slf-resume\"", "name = \"slf-adaptive\"")
+        + "\n[[segments]]\nkind = \"adaptive\"\ncount = 2\nchooser = \"slf-quality\"\nviews_deg = [[-25.0, 5.0], [150.0, 10.0], [20.0, 0.0]]\n";
+    std::fs::write(&seq, text).unwrap();
+    let runs = tmp.path().join("runs");
+    let out = vilcap_cmd(&runs, &["dry-run", seq.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let run = crate::support::only_run(&runs);
+    let journal = vilcap::records::read_journal(&vilcap::records::RunDir::open(&run).unwrap().journal_path()).unwrap();
+    let picks: Vec<usize> = journal.committed().iter().filter_map(|d| if let vilcap::records::Document::Choice(c) = d { Some(c.candidate_index) } else { None }).collect();
+    assert_eq!(picks.len(), 2, "{picks:?}");
+    assert_eq!(picks[0], 1, "the first adaptive view is the one opposite what was seen: {picks:?}");
+    assert_eq!(vilcap_slf::format::read_snapshot(&run.join("slf")).unwrap().images, 4);
+}

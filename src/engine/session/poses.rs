@@ -25,7 +25,11 @@ impl Session {
                                     .filter_map(|i| self.p.choices.get(&i).map(|c| c.candidate_index))
                                     .collect();
                                 let captured: Vec<View> = (0..index).filter_map(|i| self.view_of(i)).collect();
-                                let pick = choose(*chooser, candidates, &used, &captured)
+                                let scores = match (chooser, self.pose_sink.as_mut()) {
+                                    (crate::plan::ChooserKind::SlfQuality, Some(sink)) => sink.view_scores(candidates),
+                                    _ => None,
+                                };
+                                let pick = choose(*chooser, candidates, &used, &captured, scores.as_deref())
                                     .ok_or_else(|| EngineError::Internal(format!("no candidate left for pose {index}")))?;
                                 let view = candidates[pick];
                                 let (prev_view, prev_start) = self.previous_pose(index).unwrap_or((

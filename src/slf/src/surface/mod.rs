@@ -9,6 +9,7 @@
 //! - [`WlsField`]: one incremental weighted least-squares fit per vertex (seed ch. 4).
 //! - [`SvdField`]: one online SVD per patch ([`ring_patches`]), its images' coefficients
 //!   resampled into a view map over the patch's hemisphere ([`ViewMap`]; seed ch. 3).
+//! - [`QualityTracker`]: the data-driven quality heuristic ψ and the next-best view.
 //! - [`PositionedField`]: one partial SLF per camera position, summed when rendered
 //!   (image-formation.md: images from different camera positions see different
 //!   windows of the probe, so they are samples of different functions).
@@ -18,6 +19,7 @@ mod frame;
 mod geometry;
 mod patches;
 mod positioned;
+mod quality;
 mod svd_field;
 mod view_map;
 mod wls_field;
@@ -30,6 +32,7 @@ pub use frame::LocalFrame;
 pub use geometry::SurfaceGeometry;
 pub use patches::{ring_patches, vertex_neighbours};
 pub use positioned::PositionedField;
+pub use quality::{QualityConfig, QualityTracker};
 pub use svd_field::{SvdField, SvdFieldConfig};
 pub use view_map::{bilinear as view_map_bilinear, ViewMap};
 pub use wls_field::{PointModelConfig, WlsField};

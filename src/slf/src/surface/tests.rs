@@ -157,3 +157,50 @@ fn view_map_reproduces_a_linear_function() {
         assert!((out[1] + 0.5 * p[1]).abs() < 1e-9, "{p:?}: {out:?}");
     }
 }
+
+/// Each image first scored against the field's prediction, then taken in.
+fn train_with_quality(field: &mut WlsField, quality: &mut QualityTracker, g: &SurfaceGeometry, views: &[[f64; 3]]) {
+    for (image, eye) in views.iter().enumerate() {
+        let (radiance, seen) = view_samples(g, *eye);
+        let view = VertexView { image, eye_m: *eye, radiance: &radiance, seen: &seen };
+        quality.observe(&view, |v| field.radiance(v, *eye)).unwrap();
+        field.incorporate(&view).unwrap();
+    }
+}
+
+#[test]
+fn the_quality_heuristic_points_at_the_side_not_yet_seen() {
+    let g = sphere(12, 16);
+    // Views from the +x half only.
+    let seen_side: Vec<[f64; 3]> = eyes(80, 0.0).into_iter().filter(|e| e[0] > 0.5).collect();
+    let mut field = WlsField::new(g.clone(), wls_config()).unwrap();
+    let mut quality = QualityTracker::new(g.clone(), QualityConfig::default()).unwrap();
+    train_with_quality(&mut field, &mut quality, &g, &seen_side);
+    let (east, west) = ([6.0, 0.0, 2.0], [-6.0, 0.0, 2.0]);
+    let (score_east, score_west) = (quality.view_score(east), quality.view_score(west));
+    assert!(score_west > 2.0 * score_east, "unseen side {score_west} against seen side {score_east}");
+    // A vertex facing east, seen often, is well sampled toward the east.
+    let v = (0..g.vertex_count()).find(|v| g.positions_m[*v][0] > 0.95).unwrap();
+    assert!(quality.psi(v, east).unwrap() < 0.5, "ψ {:?}", quality.psi(v, east));
+    assert!(quality.psi(v, west).is_none(), "the vertex faces away from the west");
+    let triangles = quality.triangle_psi(west);
+    assert_eq!(triangles.len(), g.triangles.len());
+    assert!(triangles.iter().any(|t| *t > 0.9));
+}
+
+#[test]
+fn the_innovation_falls_as_the_same_light_field_is_seen_again() {
+    let g = sphere(10, 14);
+    let views = eyes(40, 0.0);
+    let mut field = WlsField::new(g.clone(), wls_config()).unwrap();
+    let mut quality = QualityTracker::new(g.clone(), QualityConfig { reference_angle_rad: 1e-9, ..QualityConfig::default() }).unwrap();
+    train_with_quality(&mut field, &mut quality, &g, &views);
+    // With ψ_h saturated at 1 everywhere but on the sampled directions themselves,
+    // ψ² − 1 is ψ_p²: a second pass over the same images is predicted well.
+    let eye = views[20];
+    let before: f64 = (0..g.vertex_count()).filter_map(|v| quality.psi(v, eye)).sum();
+    train_with_quality(&mut field, &mut quality, &g, &views);
+    let after: f64 = (0..g.vertex_count()).filter_map(|v| quality.psi(v, eye)).sum();
+    assert!(after < before, "ψ toward a sampled direction: {before} → {after}");
+    assert!(QualityTracker::new(g, QualityConfig { smoothing: 0.0, ..QualityConfig::default() }).is_err());
+}
