@@ -203,6 +203,7 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("dark_current_rel_error", d.dark_current_rel_error, "ratio", Bound::AtMost(0.03), a));
         out.push(Figure::new("dark_bias_error_counts", d.bias_error_counts, "counts", Bound::Reported, a));
     }
+    out.extend(crate::bench::calibration_flat::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_kinematics::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_colour::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_screen::figures(accuracy, timing)?);

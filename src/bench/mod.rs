@@ -2,6 +2,7 @@
 
 pub mod calibration;
 pub mod calibration_colour;
+pub mod calibration_flat;
 pub mod calibration_kinematics;
 pub mod calibration_screen;
 pub mod calibration_views;

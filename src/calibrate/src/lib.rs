@@ -20,6 +20,8 @@
 //!   uniform patches measured in camera RGB, with the seed's quadratic beside it;
 //!   [`fit_camera_from_probe`] for `C`; [`drives_for_camera_light`], the compositor's
 //!   `g⁻¹ M⁻¹`, to check that requests come back.
+//! - [`fit_camera_flat_field`]: the camera's flat field `V(u)`, pixel by pixel, from
+//!   frames of a uniformly lit target and capped frames, with its own noise.
 //! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
 //!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
 //!   YAML, accepting only the keys those tools write.
@@ -37,6 +39,7 @@ mod coverage;
 mod cv;
 mod dark;
 mod error;
+mod flat;
 mod intrinsics;
 mod intrinsics_yaml;
 mod kinematics;
@@ -51,6 +54,7 @@ pub use colour::{
 pub use coverage::CoveredArea;
 pub use dark::{dark_level, fit_dark, DarkLevel};
 pub use error::CalibrateError;
+pub use flat::{fit_camera_flat_field, FlatFieldFit, FlatFrames, MIN_LIT_FRAMES};
 pub use intrinsics::{calibrate_intrinsics, ImageSize, IntrinsicsFit, IntrinsicsStdDev, LensModel, MIN_CORNERS_PER_VIEW, MIN_VIEWS};
 pub use intrinsics_yaml::{read_opencv_yaml, read_ros_yaml, write_opencv_yaml, write_ros_yaml, OPENCV_CALIBRATION_KEYS};
 pub use kinematics::{

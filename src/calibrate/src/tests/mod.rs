@@ -2,5 +2,6 @@ mod intrinsics;
 mod intrinsics_yaml;
 mod photon;
 mod colour;
+mod flat;
 mod kinematics;
 mod screen;
