@@ -22,6 +22,8 @@
 //!   `g⁻¹ M⁻¹`, to check that requests come back.
 //! - [`fit_camera_flat_field`]: the camera's flat field `V(u)`, pixel by pixel, from
 //!   frames of a uniformly lit target and capped frames, with its own noise.
+//! - [`undistort_map`] / [`undistort_image`]: images undistorted through OpenCV
+//!   (`initUndistortRectifyMap`, `remap`), pixels without a good source marked invalid.
 //! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
 //!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
 //!   YAML, accepting only the keys those tools write.
@@ -45,6 +47,7 @@ mod intrinsics_yaml;
 mod kinematics;
 mod photon;
 mod projection;
+mod undistort_image;
 mod screen;
 
 pub use colour::{
@@ -61,6 +64,7 @@ pub use kinematics::{
     calibrate_kinematics, canonical_kinematics, pose_residual, reframe_kinematics, with_encoder_offsets, KinematicsConfig, KinematicsFit, KinematicsObservation, PoseResidual, PoseSigma, MIN_KINEMATICS_POSES,
 };
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
+pub use undistort_image::{undistort_image, undistort_map, UndistortMap, UndistortedImage};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
 pub use screen::{calibrate_planar_screen, PlanarScreenFit, PlanarScreenInput, PlaneResidual, ProjectedPoint, MIN_FOLD_ANGLE_RAD, MIN_SCREEN_POINTS_PER_PLANE, OUTLIER_FACTOR, OUTLIER_FLOOR_M};
 

@@ -1,6 +1,7 @@
 mod intrinsics;
 mod intrinsics_yaml;
 mod photon;
+mod undistort_image;
 mod colour;
 mod flat;
 mod kinematics;
