@@ -24,6 +24,13 @@
 //!   frames of a uniformly lit target and capped frames, with its own noise.
 //! - [`undistort_map`] / [`undistort_image`]: images undistorted through OpenCV
 //!   (`initUndistortRectifyMap`, `remap`), pixels without a good source marked invalid.
+//! - [`register_marked_points`] / [`register_scan`]: the object's mesh in the board
+//!   frame from marked points (Kabsch) or a scan of the board (point-to-plane ICP).
+//! - [`calibrate_sphere_rays`]: the dense map of screen points `s(p)` from a mirrored
+//!   sphere of known radius (the seed's §5.2.2): blobs of lit blocks with their own
+//!   thresholds ([`find_blobs`]), named by a binary code over frames ([`decode_blocks`]),
+//!   the sphere's pose from its outline ([`fit_sphere_limb`]), reflected lines met with
+//!   the screen plane, a smooth map, the rim masked past 75° incidence.
 //! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
 //!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
 //!   YAML, accepting only the keys those tools write.
@@ -47,8 +54,10 @@ mod intrinsics_yaml;
 mod kinematics;
 mod photon;
 mod projection;
+mod registration;
 mod undistort_image;
 mod screen;
+mod sphere;
 
 pub use colour::{
     drives_for_camera_light, fit_camera_from_probe, fit_projector_colour, primaries_from_camera, ColourDrives, ColourFit, ColourResiduals, ColourSweep,
@@ -65,7 +74,12 @@ pub use kinematics::{
 };
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
 pub use undistort_image::{undistort_image, undistort_map, UndistortMap, UndistortedImage};
+pub use registration::{register_marked_points, register_scan, RegistrationFit, ScanConfig, MIN_MARKED_POINTS};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
+pub use sphere::{
+    block_frame_bits, block_lit_in_frame, calibrate_sphere_rays, decode_blocks, find_blobs, fit_sphere_limb, limb_points, Blob, BlobConfig, BlockObservation, BlockOutcome, BlockRay, DecodedBlock, DenseModel,
+    LimbConfig, MonoImage, SphereLimbFit, SphereRayConfig, SphereRayFit, SphereRayInput, DEFAULT_MAX_INCIDENCE_RAD, SPHERE_OUTLIER_FLOOR_M,
+};
 pub use screen::{calibrate_planar_screen, PlanarScreenFit, PlanarScreenInput, PlaneResidual, ProjectedPoint, MIN_FOLD_ANGLE_RAD, MIN_SCREEN_POINTS_PER_PLANE, OUTLIER_FACTOR, OUTLIER_FLOOR_M};
 
 #[cfg(test)]

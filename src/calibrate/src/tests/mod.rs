@@ -1,8 +1,10 @@
 mod intrinsics;
 mod intrinsics_yaml;
 mod photon;
+mod registration;
 mod undistort_image;
 mod colour;
 mod flat;
 mod kinematics;
 mod screen;
+mod sphere;
