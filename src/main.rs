@@ -31,6 +31,7 @@ fn main() -> ExitCode {
         Command::ExportScene(a) => cli::export_cmd::run(a, g),
         Command::Sim(a) => cli::sim_cmd::run(a),
         Command::Render(a) => cli::render_cmd::run(a),
+        Command::View(a) => cli::view_cmd::run(a),
     };
     match result {
         Ok(code) => code,

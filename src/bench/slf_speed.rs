@@ -62,13 +62,36 @@ pub fn figures(_accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         }
     }
     let t = Kind::Timing;
+    let (viewer_orbiting, viewer_still) = viewer_fps(&geometry, &mut wls, WARMUP_IMAGES + TIMED_IMAGES)?;
     Ok(vec![
         Figure::new("bunny_vertices", geometry.vertex_count() as f64, "vertices", Bound::Reported, t),
         Figure::new("sampling_ms", median(&t_sample), "ms", Bound::Reported, t),
         // Per image: its sampling plus its incorporation.
         Figure::new("incorporate_ms_wls", median(&t_wls), "ms", Bound::AtMost(50.0), t),
         Figure::new("incorporate_ms_svd", median(&t_svd), "ms", Bound::AtMost(200.0), t),
+        // Reported, not judged: on lavapipe (Mesa's software Vulkan, what CI has) these
+        // are CPU figures; the seed's 200 fps is for a GPU machine.
+        Figure::new("viewer_fps_1080p", viewer_orbiting, "fps", Bound::Reported, t),
+        Figure::new("viewer_fps_1080p_still", viewer_still, "fps", Bound::Reported, t),
     ])
+}
+
+/// The viewer's frame rate at 1920 × 1080 on its offscreen pipeline (vilcap-viewer,
+/// the window's pipeline and shader) drawing the bunny's WLS SLF: orbiting (the eye
+/// turns 1° a frame, so every vertex's radiance is evaluated again on the CPU and
+/// uploaded), and with the view held still (the GPU's draw alone). Each frame waits for
+/// the GPU. On the default adapter: lavapipe (software) where there is no GPU.
+fn viewer_fps(geometry: &SurfaceGeometry, wls: &mut WlsField, images: usize) -> Result<(f64, f64), String> {
+    let snapshot = vilcap_slf::format::SlfSnapshot {
+        sequence: images as u64,
+        images: images as u64,
+        geometry: geometry.snapshot(),
+        parts: vec![vilcap_slf::format::PartSnapshot { camera_position: "cam0".into(), model: wls.snapshot_model().map_err(|e| e.to_string())? }],
+    };
+    let loaded = vilcap_viewer::Loaded::new(snapshot, Path::new("bunny")).map_err(|e| e.to_string())?;
+    let mut offscreen = vilcap_viewer::Offscreen::new(1920, 1080).map_err(|e| format!("the viewer's offscreen pipeline at 1920 × 1080: {e}"))?;
+    let state = vilcap_viewer::ViewState::default();
+    offscreen.frame_rate(&loaded, &state, 10, 1.0).map_err(|e| format!("the viewer's frame rate: {e}"))
 }
 
 fn ms(d: std::time::Duration) -> f64 {

@@ -64,6 +64,35 @@ pub enum Command {
     Sim(SimArgs),
     /// Render an SLF (a run's `slf/` folder, docs/slf-format.md) from given views, headless, to EXR and PNG.
     Render(RenderArgs),
+    /// Open the SLF viewer on a run (or its `slf/`): live while a capture writes it; or,
+    /// with --screenshot, draw one frame offscreen to a PNG.
+    View(ViewArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The run folder, or its `slf/` folder (the one holding `slf.json`).
+    pub run: PathBuf,
+    /// The first view as `AZIMUTH_DEG,ELEVATION_DEG` in the object's frame (z up).
+    #[arg(long, value_name = "AZ_DEG,EL_DEG", default_value = "30,35", allow_hyphen_values = true)]
+    pub view: String,
+    /// The window's (or screenshot's) size in pixels, `WIDTHxHEIGHT`.
+    #[arg(long, value_name = "WxH", default_value = "960x720")]
+    pub size: String,
+    /// The camera's distance from the object's centre, in bounding radii.
+    #[arg(long, default_value_t = 4.0)]
+    pub distance_rel: f64,
+    /// A fixed exposure; by default the median radiance of the vertices facing the
+    /// camera maps to mid-grey (`vilcap render`'s rule).
+    #[arg(long)]
+    pub exposure: Option<f64>,
+    /// Start with the sampling-density overlay on (a proxy for ψ_h; `p` toggles it).
+    #[arg(long)]
+    pub overlay: bool,
+    /// Draw one frame offscreen through the viewer's pipeline into this PNG and exit,
+    /// opening no window.
+    #[arg(long, value_name = "FILE.png")]
+    pub screenshot: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -13,3 +13,4 @@ pub mod render_cmd;
 pub mod report;
 pub mod run_cmd;
 pub mod sim_cmd;
+pub mod view_cmd;

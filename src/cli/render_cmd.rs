@@ -56,25 +56,14 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
 }
 
 /// The exposure that maps the median of the object's lit pixels (green) to 1, which
-/// Reinhard's curve shows at half brightness.
+/// Reinhard's curve shows at half brightness (the rule shared with the viewer).
 fn auto_exposure(image: &vilcap::slf_render::SlfImage) -> f64 {
-    let mut lit: Vec<f32> = image.rgb.iter().map(|p| p[1]).filter(|g| *g > 0.0 && g.is_finite()).collect();
-    if lit.is_empty() {
-        return 1.0;
-    }
-    let mid = lit.len() / 2;
-    let (_, median, _) = lit.select_nth_unstable_by(mid, f32::total_cmp);
-    1.0 / *median as f64
+    vilcap_viewer::tonemap::auto_exposure(image.rgb.iter().map(|p| p[1]))
 }
 
-/// Reinhard's `x / (1 + x)` after the exposure, then sRGB's curve.
+/// Reinhard's `x / (1 + x)` after the exposure, then sRGB's curve
+/// (`vilcap_viewer::tonemap`, which the viewer's shader matches).
 fn write_png(path: &Path, image: &vilcap::slf_render::SlfImage, exposure: f64) -> Result<()> {
-    let encode = |v: f32| {
-        let x = (v as f64 * exposure).max(0.0);
-        let t = x / (1.0 + x);
-        let s = if t <= 0.0031308 { 12.92 * t } else { 1.055 * t.powf(1.0 / 2.4) - 0.055 };
-        (s * 255.0).round().clamp(0.0, 255.0) as u8
-    };
-    let bytes: Vec<u8> = image.rgb.iter().flat_map(|p| p.map(encode)).collect();
+    let bytes = vilcap_viewer::tonemap::rgb8(&image.rgb, exposure);
     image::save_buffer(path, &bytes, image.width_px, image.height_px, image::ColorType::Rgb8).with_context(|| format!("writing {}", path.display()))
 }

@@ -9,3 +9,4 @@ mod real_rig;
 mod render;
 mod report;
 mod sim;
+mod view;

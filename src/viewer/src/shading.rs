@@ -1,0 +1,137 @@
+//! What each vertex carries into the pipeline for one eye: its radiance toward the eye
+//! (scaled by the exposure) and its sampling density, evaluated on the CPU.
+
+use vilcap_slf::format::{ModelSnapshot, SlfSnapshot};
+use vilcap_slf::surface::LocalFrame;
+use vilcap_slf::wls::{disk_from_direction, wendland_c2};
+
+/// One vertex of the vertex buffer (shaders/slf_view.wgsl's `VertexIn`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuVertex {
+    pub position_m: [f32; 3],
+    /// `(radiance · exposure · w, w)` with `w` 1 where the SLF has data toward the eye
+    /// and 0 where not: the shader divides the interpolated colour by the interpolated
+    /// `w`, which blends over the corners with data as the CPU renderer does.
+    pub colour: [f32; 4],
+    /// Sampling density toward the eye, 0 (none) to 1 (well sampled).
+    pub density: f32,
+}
+
+fn widen(v: [f32; 3]) -> [f64; 3] {
+    v.map(|x| x as f64)
+}
+
+/// Every vertex's radiance toward `eye_m` (`None`: no data), over the available cores.
+pub fn radiance(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<Option<[f64; 3]>> {
+    let n = snapshot.vertex_count();
+    let mut out = vec![None; n];
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(8);
+    let chunk = n.div_ceil(threads).max(256);
+    std::thread::scope(|scope| {
+        for (k, part) in out.chunks_mut(chunk).enumerate() {
+            scope.spawn(move || {
+                for (i, slot) in part.iter_mut().enumerate() {
+                    *slot = snapshot.radiance(k * chunk + i, eye_m);
+                }
+            });
+        }
+    });
+    out
+}
+
+/// Whether a vertex faces the eye (its normal toward it).
+pub fn faces(snapshot: &SlfSnapshot, vertex: usize, eye_m: [f64; 3]) -> bool {
+    let p = widen(snapshot.geometry.positions_m[vertex]);
+    let n = widen(snapshot.geometry.normals[vertex]);
+    (0..3).map(|k| n[k] * (eye_m[k] - p[k])).sum::<f64>() > 0.0
+}
+
+/// The viewer's exposure rule, `vilcap render`'s over the vertices facing the eye: the
+/// median of their lit green values maps to 1.
+pub fn auto_exposure(snapshot: &SlfSnapshot, radiance: &[Option<[f64; 3]>], eye_m: [f64; 3]) -> f64 {
+    crate::tonemap::auto_exposure(radiance.iter().enumerate().filter(|(v, _)| faces(snapshot, *v, eye_m)).filter_map(|(_, r)| r.map(|r| r[1] as f32)))
+}
+
+/// The file's sampling density toward `eye_m`, per vertex, in [0, 1] — shown as the
+/// ψ overlay, a proxy for ψ's ψ_h part (the file holds no ψ). For a WLS part:
+/// `Σᵢ wendland_c2(‖x − cᵢ‖, h) · weightᵢ` over the vertex's centres at the view's disk
+/// point `x`, divided by its 95th percentile over the vertices facing the eye (so 1 is
+/// as well sampled as the best-sampled 5 % of what is seen) and clamped to 1. For an SVD
+/// part: 1 where the vertex's patch has a view map, 0 where not. Over parts, the most.
+pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
+    let n = snapshot.vertex_count();
+    let g = &snapshot.geometry;
+    let mut best = vec![0f32; n];
+    for part in &snapshot.parts {
+        match &part.model {
+            ModelSnapshot::Wls(w) => {
+                let c = w.centres.len();
+                let raw: Vec<f64> = (0..n)
+                    .map(|v| {
+                        let Some(x) = LocalFrame::from_normal(widen(g.normals[v]))
+                            .and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m))
+                            .and_then(disk_from_direction)
+                        else {
+                            return 0.0;
+                        };
+                        w.centres
+                            .iter()
+                            .enumerate()
+                            .map(|(i, at)| {
+                                let weight = w.weights[v * c + i].max(0.0) as f64;
+                                if weight == 0.0 {
+                                    return 0.0;
+                                }
+                                wendland_c2(((x[0] - at[0]).powi(2) + (x[1] - at[1]).powi(2)).sqrt(), w.support) * weight
+                            })
+                            .sum()
+                    })
+                    .collect();
+                let mut seen: Vec<f64> = (0..n).filter(|v| faces(snapshot, *v, eye_m)).map(|v| raw[v]).filter(|d| *d > 0.0 && d.is_finite()).collect();
+                let reference = if seen.is_empty() {
+                    1.0
+                } else {
+                    let k = ((seen.len() as f64 * 0.95) as usize).min(seen.len() - 1);
+                    *seen.select_nth_unstable_by(k, f64::total_cmp).1
+                };
+                for v in 0..n {
+                    best[v] = best[v].max((raw[v] / reference).clamp(0.0, 1.0) as f32);
+                }
+            }
+            ModelSnapshot::Svd(s) => {
+                for (b, patch) in best.iter_mut().zip(&s.patch_of) {
+                    if s.patch_has_map.get(*patch as usize).copied().unwrap_or(false) {
+                        *b = 1.0;
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The vertex buffer for one eye. `exposure`: the one to use, or `None` for the
+/// automatic rule; returns the exposure used.
+pub fn shade(snapshot: &SlfSnapshot, eye_m: [f64; 3], exposure: Option<f64>, with_density: bool) -> (Vec<GpuVertex>, f64) {
+    let radiance = radiance(snapshot, eye_m);
+    let exposure = exposure.unwrap_or_else(|| auto_exposure(snapshot, &radiance, eye_m));
+    let density = if with_density { sampling_density(snapshot, eye_m) } else { vec![1.0; radiance.len()] };
+    let vertices = radiance
+        .iter()
+        .zip(&snapshot.geometry.positions_m)
+        .zip(density)
+        .map(|((r, p), d)| GpuVertex {
+            position_m: *p,
+            colour: match r {
+                Some(r) => {
+                    let c = r.map(|x| (x * exposure).clamp(-1e30, 1e30) as f32);
+                    [c[0], c[1], c[2], 1.0]
+                }
+                None => [0.0; 4],
+            },
+            density: d,
+        })
+        .collect();
+    (vertices, exposure)
+}
