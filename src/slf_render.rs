@@ -22,7 +22,9 @@ pub struct SlfImage {
 /// object's centre, toward azimuth and elevation (degrees only at the interface) in
 /// the object's frame, z up.
 pub fn orbit_camera(snapshot: &SlfSnapshot, azimuth_rad: f64, elevation_rad: f64, distance_rel: f64, size_px: u32) -> Result<Camera, String> {
-    let (centre, radius) = bounds(snapshot).ok_or("the SLF has no vertices")?;
+    // The viewer's bounding sphere, so its window and this render frame the object alike.
+    let b = vilcap_viewer::Bounds::of(snapshot).ok_or("the SLF has no vertices")?;
+    let (centre, radius) = (b.centre_m, b.radius_m);
     let d = [elevation_rad.cos() * azimuth_rad.cos(), elevation_rad.cos() * azimuth_rad.sin(), elevation_rad.sin()];
     let distance_m = distance_rel * radius;
     let eye = std::array::from_fn(|k| centre[k] + distance_m * d[k]);
@@ -30,24 +32,6 @@ pub fn orbit_camera(snapshot: &SlfSnapshot, azimuth_rad: f64, elevation_rad: f64
     // The object's bounding sphere fills the frame with a 10 % margin.
     let fov = 2.0 * (1.1 / distance_rel).clamp(-1.0, 1.0).asin();
     Camera::look_at(size_px, size_px, fov, eye, centre, up).map_err(|e| e.to_string())
-}
-
-fn bounds(snapshot: &SlfSnapshot) -> Option<([f64; 3], f64)> {
-    let p = &snapshot.geometry.positions_m;
-    if p.is_empty() {
-        return None;
-    }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for v in p {
-        for k in 0..3 {
-            lo[k] = lo[k].min(v[k] as f64);
-            hi[k] = hi[k].max(v[k] as f64);
-        }
-    }
-    let centre = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
-    let radius = p.iter().map(|v| (0..3).map(|k| (v[k] as f64 - centre[k]).powi(2)).sum::<f64>().sqrt()).fold(0.0, f64::max);
-    Some((centre, radius.max(1e-6)))
 }
 
 pub fn render(snapshot: &SlfSnapshot, camera: &Camera) -> Result<SlfImage, String> {

@@ -3,14 +3,14 @@
 
 use crate::cli::args::RenderArgs;
 use anyhow::{anyhow, bail, Context, Result};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use vilcap::slf_render::{orbit_camera, render};
 use vilcap_scene::export::write_rgb_exr;
-use vilcap_slf::format::{read_snapshot, DESCRIPTION_FILE};
+use vilcap_slf::format::read_snapshot;
 
-/// `AZ,EL` in degrees, as radians.
-fn parse_view(text: &str) -> Result<(f64, f64)> {
+/// `AZ,EL` in degrees, as radians (`vilcap render --view` and `vilcap view --view`).
+pub fn parse_view(text: &str) -> Result<(f64, f64)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let [az, el] = parts[..] else { bail!("--view {text}: expected AZIMUTH_DEG,ELEVATION_DEG") };
     let az: f64 = az.parse().map_err(|_| anyhow!("--view {text}: azimuth `{az}` is not a number"))?;
@@ -21,15 +21,6 @@ fn parse_view(text: &str) -> Result<(f64, f64)> {
     Ok((az.to_radians(), el.to_radians()))
 }
 
-/// The folder holding `slf.json`: the one named, or a run folder's `slf/`.
-fn slf_folder(path: &Path) -> PathBuf {
-    if path.join(DESCRIPTION_FILE).exists() {
-        path.to_path_buf()
-    } else {
-        path.join("slf")
-    }
-}
-
 pub fn run(args: &RenderArgs) -> Result<ExitCode> {
     if !(args.size_px >= 8 && args.size_px <= 8192) {
         bail!("--size-px {}: must be within 8–8192", args.size_px);
@@ -38,7 +29,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode> {
         bail!("--distance-rel {}: the camera must be outside the object (more than 1.2 bounding radii)", args.distance_rel);
     }
     let views = args.views.iter().map(|v| parse_view(v)).collect::<Result<Vec<_>>>()?;
-    let folder = slf_folder(&args.slf);
+    let folder = vilcap_viewer::slf_folder(&args.slf);
     let snapshot = read_snapshot(&folder).with_context(|| format!("reading the SLF in {}", folder.display()))?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     for (k, (az, el)) in views.iter().enumerate() {

@@ -8,17 +8,6 @@ use std::process::ExitCode;
 use std::time::Duration;
 use vilcap_viewer::{slf_folder, run_window, Loaded, Offscreen, OrbitView, ViewState, WindowOptions};
 
-/// `AZ,EL` in degrees, as radians.
-fn parse_view(text: &str) -> Result<(f64, f64)> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let [az, el] = parts[..] else { bail!("--view {text}: expected AZIMUTH_DEG,ELEVATION_DEG") };
-    let az: f64 = az.parse().map_err(|_| anyhow!("--view {text}: azimuth `{az}` is not a number"))?;
-    let el: f64 = el.parse().map_err(|_| anyhow!("--view {text}: elevation `{el}` is not a number"))?;
-    if !(az.is_finite() && (-90.0..=90.0).contains(&el)) {
-        bail!("--view {text}: the elevation must be within ±90°");
-    }
-    Ok((az.to_radians(), el.to_radians()))
-}
 
 /// `WxH` in pixels.
 fn parse_size(text: &str) -> Result<(u32, u32)> {
@@ -32,7 +21,7 @@ fn parse_size(text: &str) -> Result<(u32, u32)> {
 }
 
 pub fn run(args: &ViewArgs) -> Result<ExitCode> {
-    let (azimuth_rad, elevation_rad) = parse_view(&args.view)?;
+    let (azimuth_rad, elevation_rad) = crate::cli::render_cmd::parse_view(&args.view)?;
     let size = parse_size(&args.size)?;
     if !(args.distance_rel.is_finite() && args.distance_rel > 1.2) {
         bail!("--distance-rel {}: the camera must be outside the object (more than 1.2 bounding radii)", args.distance_rel);
