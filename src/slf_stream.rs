@@ -207,6 +207,8 @@ impl PoseSink for SlfStream {
     /// Per candidate, ψ summed over what each camera would see from its pose; a camera
     /// position with no image yet sees ψ = its unsampled maximum.
     fn view_scores(&mut self, candidates: &[View]) -> Option<Vec<f64>> {
+        // A camera position with no image yet scores as an unsampled field does.
+        let unsampled = QualityTracker::new(self.rig.geometry.clone(), QualityConfig::default()).ok()?;
         let mut scores = Vec::with_capacity(candidates.len());
         for view in candidates {
             let pan_tilt = PanTiltPosition { pan_rad: view.pan_rad, tilt_rad: view.tilt_rad };
@@ -216,7 +218,7 @@ impl PoseSink for SlfStream {
                 let eye = pinhole.eye_m();
                 score += match self.quality.get(&camera.name) {
                     Some(q) => q.view_score(eye),
-                    None => QualityTracker::new(self.rig.geometry.clone(), QualityConfig::default()).ok()?.view_score(eye),
+                    None => unsampled.view_score(eye),
                 };
             }
             scores.push(score);

@@ -58,7 +58,7 @@ fn the_viewers_pipeline_draws_what_the_headless_render_draws() {
     write_slf(&dir, 120, 1.0);
     let loaded = vilcap_viewer::Loaded::read(&dir).unwrap();
     let size = 96u32;
-    vilcap_viewer::ensure_runtime_dir();
+    vilcap_projector::ensure_runtime_dir();
     let mut gpu = vilcap_viewer::Offscreen::new(size, size).unwrap_or_else(|e| panic!("no GPU for the viewer: {e}"));
     for (az, el) in [(30f64, 35f64), (-120.0, 10.0), (75.0, -20.0)] {
         let (az, el) = (az.to_radians(), el.to_radians());

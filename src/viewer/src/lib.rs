@@ -34,18 +34,3 @@ pub use headless::Offscreen;
 pub use live::{slf_folder, Loaded, Update, Watcher};
 pub use pipeline::ViewState;
 pub use window::{run_window, WindowOptions};
-
-/// Mesa (lavapipe, EGL) prints an error for every device it opens without
-/// `XDG_RUNTIME_DIR`: point it at a private folder of this user when unset. Call while
-/// the process has one thread (setting the environment is not safe once others read it).
-pub fn ensure_runtime_dir() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
-        return;
-    }
-    use std::os::unix::fs::DirBuilderExt;
-    let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
-    let dir = std::env::temp_dir().join(format!("vilcap-xdg-{user}"));
-    if std::fs::DirBuilder::new().mode(0o700).create(&dir).is_ok() || dir.is_dir() {
-        std::env::set_var("XDG_RUNTIME_DIR", &dir);
-    }
-}

@@ -10,7 +10,7 @@ use vilcap_viewer::{shading, synthetic, tonemap, Loaded, Offscreen, OrbitView, U
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn offscreen(w: u32, h: u32) -> Offscreen {
-    vilcap_viewer::ensure_runtime_dir();
+    vilcap_projector::ensure_runtime_dir();
     Offscreen::new(w, h).unwrap_or_else(|e| panic!("no GPU for the viewer's tests: {e} (apt-get install mesa-vulkan-drivers libvulkan1; CI has it)"))
 }
 
