@@ -18,3 +18,4 @@ pub mod slf_render;
 pub mod slf_stream;
 pub mod twin_devices;
 pub mod twin_world;
+pub mod wizard;

@@ -32,6 +32,7 @@ fn main() -> ExitCode {
         Command::Sim(a) => cli::sim_cmd::run(a),
         Command::Render(a) => cli::render_cmd::run(a),
         Command::View(a) => cli::view_cmd::run(a),
+        Command::Calibrate(a) => cli::calibrate_cmd::run(a, g),
     };
     match result {
         Ok(code) => code,

@@ -24,8 +24,12 @@
 use crate::bench::calibration_views::CalibrationScene;
 use crate::bench::figure::{Bound, Figure, Kind};
 use std::time::Instant;
-use vilcap_apriltag::{PoseConfig, PoseSolver, TagObservation};
-use vilcap_calibrate::{calibrate_intrinsics, pair_stats, photon_transfer, projection_error, projection_error_up_to_rotation, ImageSize, LensModel, PairStats, PhotonTransferConfig, MIN_CORNERS_PER_VIEW};
+use vilcap_apriltag::{GrayImage, PoseConfig, PoseSolver, TagObservation};
+use vilcap_calibrate::{
+    calibrate_intrinsics, pair_stats, photon_transfer, projection_error, projection_error_up_to_rotation, ImageSize, IntrinsicsFit, LensModel, PairStats, PhotonTransferConfig,
+    PhotonTransferFit, MIN_CORNERS_PER_VIEW,
+};
+use vilcap_scene::calibration::DarkModel;
 use vilcap_twin::hash::splitmix64;
 use vilcap_twin::sensor::{Image, SensorModel};
 
@@ -67,23 +71,48 @@ fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-pub fn intrinsics_check(views: usize, heldout: usize, seed: u64) -> Result<IntrinsicsCheck, String> {
-    let mut scene = CalibrationScene::new(seed, threads())?;
+/// Board views `0..views` of a scene, detected and fitted: what both the bench's check
+/// and the wizard's intrinsics step measure.
+#[derive(Debug, Clone)]
+pub struct IntrinsicsMeasurement {
+    pub fit: IntrinsicsFit,
+    /// The views fitted (in `fit`'s per-view order) and those with fewer than
+    /// `MIN_CORNERS_PER_VIEW` corners detected, left out.
+    pub used_views: Vec<usize>,
+    pub dropped_views: Vec<usize>,
+    /// What the detector read of view 0.
+    pub first_view: Option<GrayImage>,
+    /// The fit alone (`calibrate_intrinsics`).
+    pub fit_secs: f64,
+}
+
+pub fn measure_intrinsics(scene: &mut CalibrationScene, views: usize) -> Result<IntrinsicsMeasurement, String> {
     let truth = scene.truth().clone();
     let mut used: Vec<Vec<TagObservation>> = Vec::new();
-    let mut views_dropped = 0;
+    let (mut used_views, mut dropped_views, mut first_view) = (Vec::new(), Vec::new(), None);
     for k in 0..views {
-        let obs = scene.observe(k)?;
+        let (obs, gray) = scene.observe_with_image(k)?;
+        if k == 0 {
+            first_view = Some(gray);
+        }
         if obs.len() * 4 >= MIN_CORNERS_PER_VIEW {
             used.push(obs);
+            used_views.push(k);
         } else {
-            views_dropped += 1;
+            dropped_views.push(k);
         }
     }
     let size = ImageSize { width_px: truth.image_width_px, height_px: truth.image_height_px };
     let started = Instant::now();
     let fit = calibrate_intrinsics(&scene.board, &used, size, LensModel::PlumbBob).map_err(|e| e.to_string())?;
-    let fit_secs = started.elapsed().as_secs_f64();
+    Ok(IntrinsicsMeasurement { fit, used_views, dropped_views, first_view, fit_secs: started.elapsed().as_secs_f64() })
+}
+
+pub fn intrinsics_check(views: usize, heldout: usize, seed: u64) -> Result<IntrinsicsCheck, String> {
+    let mut scene = CalibrationScene::new(seed, threads())?;
+    let truth = scene.truth().clone();
+    let m = measure_intrinsics(&mut scene, views)?;
+    let (fit, fit_secs, views_dropped) = (m.fit, m.fit_secs, m.dropped_views.len());
     let est = &fit.intrinsics;
     let focal_rel_error = (est.fx_px / truth.fx_px - 1.0).abs().max((est.fy_px / truth.fy_px - 1.0).abs());
     let principal_point_error_px = (est.cx_px - truth.cx_px).hypot(est.cy_px - truth.cy_px);
@@ -102,7 +131,7 @@ pub fn intrinsics_check(views: usize, heldout: usize, seed: u64) -> Result<Intri
         }
     }
     Ok(IntrinsicsCheck {
-        views_used: used.len(),
+        views_used: m.used_views.len(),
         views_dropped,
         focal_rel_error,
         principal_point_error_px,
@@ -125,21 +154,28 @@ pub struct PhotonCheck {
     pub max_rel_residual: f64,
 }
 
-/// A pair of flat fields of `electrons` mean (photo + dark) from the reference sensor.
-fn flat_pair(sensor: &SensorModel, electrons: f64, seed: u64) -> Result<PairStats, String> {
+/// A pair of flat fields of `size` (width, height px) and `electrons` mean (photo +
+/// dark) from `sensor` at `FLAT_EXPOSURE_SECS`.
+fn flat_pair(sensor: &SensorModel, size: (u32, u32), electrons: f64, seed: u64, threads: usize) -> Result<PairStats, String> {
     let dark = sensor.dark_current_electrons_per_sec * FLAT_EXPOSURE_SECS;
     let photons_per_sec = (electrons - dark).max(0.0) / (sensor.quantum_efficiency * FLAT_EXPOSURE_SECS);
-    let flat = Image::filled(1024, 768, photons_per_sec).map_err(|e| e.to_string())?;
-    let expose = |s: u64| sensor.expose(&flat, FLAT_EXPOSURE_SECS, s, threads()).map_err(|e| e.to_string());
+    let flat = Image::filled(size.0, size.1, photons_per_sec).map_err(|e| e.to_string())?;
+    let expose = |s: u64| sensor.expose(&flat, FLAT_EXPOSURE_SECS, s, threads).map_err(|e| e.to_string());
     let (a, b) = (expose(splitmix64(seed))?, expose(splitmix64(seed ^ 0x5EED))?);
     pair_stats(&a.samples, &b.samples, sensor.saturation_counts()).map_err(|e| e.to_string())
 }
 
+/// Photon transfer of `sensor`: a dark pair and a pair at each of `levels_electrons`
+/// (seeds `seed`, `seed + 1 + i`), fitted. The bench's check and the wizard's step.
+pub fn measure_photon_transfer(sensor: &SensorModel, size: (u32, u32), levels_electrons: &[f64], seed: u64, threads: usize) -> Result<PhotonTransferFit, String> {
+    let dark = flat_pair(sensor, size, 0.0, seed, threads)?;
+    let levels = levels_electrons.iter().enumerate().map(|(i, e)| flat_pair(sensor, size, *e, seed.wrapping_add(1 + i as u64), threads)).collect::<Result<Vec<_>, _>>()?;
+    photon_transfer(&dark, &levels, &PhotonTransferConfig::for_bit_depth(sensor.bit_depth)).map_err(|e| e.to_string())
+}
+
 pub fn photon_check(seed: u64) -> Result<PhotonCheck, String> {
     let sensor = SensorModel::reference();
-    let dark = flat_pair(&sensor, 0.0, seed)?;
-    let levels = FLAT_LEVELS_ELECTRONS.iter().enumerate().map(|(i, e)| flat_pair(&sensor, *e, seed.wrapping_add(1 + i as u64))).collect::<Result<Vec<_>, _>>()?;
-    let fit = photon_transfer(&dark, &levels, &PhotonTransferConfig::for_bit_depth(sensor.bit_depth)).map_err(|e| e.to_string())?;
+    let fit = measure_photon_transfer(&sensor, (1024, 768), &FLAT_LEVELS_ELECTRONS, seed, threads())?;
     let truth = sensor.photon_transfer();
     Ok(PhotonCheck {
         gain_rel_error: (fit.photon_transfer.electrons_per_count / truth.electrons_per_count - 1.0).abs(),
@@ -150,7 +186,7 @@ pub fn photon_check(seed: u64) -> Result<PhotonCheck, String> {
 }
 
 /// Exposures of the dark frames (capped lens).
-const DARK_EXPOSURES_SECS: [f64; 6] = [0.001, 0.01, 0.1, 0.5, 1.0, 2.0];
+pub const DARK_EXPOSURES_SECS: [f64; 6] = [0.001, 0.01, 0.1, 0.5, 1.0, 2.0];
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct DarkCheck {
@@ -158,20 +194,27 @@ pub struct DarkCheck {
     pub bias_error_counts: f64,
 }
 
+/// Capped frames of `size` (width, height px) from `sensor`, `frames_per_exposure` at each of
+/// `exposures_secs` (frame `j` of exposure `i` seeded `seed + i + j·n`), fitted. The
+/// bench's check and the wizard's step.
+pub fn measure_dark(sensor: &SensorModel, size: (u32, u32), exposures_secs: &[f64], frames_per_exposure: usize, seed: u64, threads: usize) -> Result<DarkModel, String> {
+    let capped = Image::filled(size.0, size.1, 0.0).map_err(|e| e.to_string())?;
+    let n = exposures_secs.len();
+    let levels = (0..frames_per_exposure * n)
+        .map(|k| {
+            let t = exposures_secs[k % n];
+            let frame = sensor.expose(&capped, t, splitmix64(seed.wrapping_add(k as u64)), threads).map_err(|e| e.to_string())?;
+            vilcap_calibrate::dark_level(&frame.samples, t).map_err(|e| e.to_string())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    vilcap_calibrate::fit_dark(&levels, sensor.pedestal_counts).map_err(|e| e.to_string())
+}
+
 /// Dark frames of the reference sensor at every exposure, fitted; against its dark
 /// current (in counts per second at its gain) and its zero bias.
 pub fn dark_check(seed: u64) -> Result<DarkCheck, String> {
     let sensor = SensorModel::reference();
-    let capped = Image::filled(1024, 768, 0.0).map_err(|e| e.to_string())?;
-    let levels = DARK_EXPOSURES_SECS
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let frame = sensor.expose(&capped, *t, splitmix64(seed.wrapping_add(i as u64)), threads()).map_err(|e| e.to_string())?;
-            vilcap_calibrate::dark_level(&frame.samples, *t).map_err(|e| e.to_string())
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let fit = vilcap_calibrate::fit_dark(&levels, sensor.pedestal_counts).map_err(|e| e.to_string())?;
+    let fit = measure_dark(&sensor, (1024, 768), &DARK_EXPOSURES_SECS, 1, seed, threads())?;
     let truth_counts_per_sec = sensor.dark_current_electrons_per_sec / sensor.electrons_per_count;
     Ok(DarkCheck { dark_current_rel_error: (fit.dark_current_counts_per_sec / truth_counts_per_sec - 1.0).abs(), bias_error_counts: fit.bias_counts.abs() })
 }

@@ -59,26 +59,73 @@ pub const SEED: u64 = 0xC010_0125;
 
 const CHANNELS: [Channel; 3] = [Channel::Red, Channel::Green, Channel::Blue];
 
-/// The twin camera looking at the screen's centre patch.
-struct ScreenCamera {
-    rig: PreparedRig,
-    sensor: SensorModel,
+/// The twin camera looking at the patch at the screen's centre: the rig's world as the
+/// renderer's, the camera's sensor, the projector pixels each ROI pixel sees, and the
+/// camera's exposure ladder. No noise is drawn yet.
+pub struct ScreenPatch {
+    pub rig: PreparedRig,
+    pub sensor: SensorModel,
     /// Electrons per second per unit of screen radiance.
-    kappa: f64,
-    /// Per ROI pixel, the projector pixel it sees.
-    seen: Vec<usize>,
-    /// Mean `G` over the ROI (the screen flat field at the pixels seen).
-    gain: f64,
+    pub kappa: f64,
+    /// Per ROI pixel (row-major, `roi_px` per side), the projector pixel it sees, an index
+    /// into the decimated projector (`projector_px`).
+    pub seen: Vec<usize>,
+    pub roi_px: u32,
+    /// The decimated projector's size (`rig.footprints()`).
+    pub projector_px: (u32, u32),
     ladder_secs: Vec<f64>,
+}
+
+impl ScreenPatch {
+    /// Camera `camera` (an index into the rig's `[[cameras]]`) of a rig with `[world]`
+    /// and `[simulation]`.
+    pub fn new(loaded: &LoadedRig, camera: usize) -> Result<ScreenPatch, String> {
+        let world = loaded.world.as_ref().ok_or_else(|| format!("rig {}: no [world], nothing for the twin to render", loaded.rig.name))?;
+        let spec = loaded.rig.cameras.get(camera).ok_or_else(|| format!("rig {}: no camera {camera}", loaded.rig.name))?;
+        let physics = loaded.rig.simulation.clone().ok_or_else(|| format!("rig {}: no [simulation], no sensor for the twin", loaded.rig.name))?;
+        let sensor = vilcap_twin::devices::TwinCameraConfig::from_rig(spec, &physics, camera, 0)?.sensor;
+        let rig_world = crate::twin_world::rig_world(&loaded.rig, world, DECIMATION).map_err(|e| e.to_string())?;
+        let rig = PreparedRig::new(rig_world).map_err(|e| e.to_string())?;
+        let fp = rig.footprints();
+        let (w, h) = (fp.width_px, fp.height_px);
+        let (x0, y0) = (w / 2 - PATCH_PROJECTOR_PX / 2, h / 2 - PATCH_PROJECTOR_PX / 2);
+        let roi = CAMERA_PX_PER_PROJECTOR_PX * PATCH_PROJECTOR_PX;
+        let seen: Vec<usize> =
+            (0..roi * roi).map(|i| ((y0 + (i / roi) / CAMERA_PX_PER_PROJECTOR_PX) * w + x0 + (i % roi) / CAMERA_PX_PER_PROJECTOR_PX) as usize).collect();
+        let (t_max, mut ladder_secs) = (spec.exposure_max_secs, vec![EXPOSURE_LADDER_MIN_SECS.max(spec.exposure_min_secs)]);
+        while let Some(t) = ladder_secs.last().map(|t| t * 2.0).filter(|t| *t <= t_max) {
+            ladder_secs.push(t);
+        }
+        Ok(ScreenPatch { rig, sensor, kappa: physics.white_signal_electrons_per_sec, seen, roi_px: roi, projector_px: (w, h), ladder_secs })
+    }
+}
+
+/// What the sweep shows: frames per patch, black frames, and the stride of each
+/// primary's ramp (1: every drive `k/255`; `k` from 255 down by the stride).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepShots {
+    pub frames_per_patch: usize,
+    pub black_frames: usize,
+    pub ramp_stride: usize,
+}
+
+/// The bench's sweep.
+pub const BENCH_SHOTS: SweepShots = SweepShots { frames_per_patch: FRAMES_PER_PATCH, black_frames: BLACK_FRAMES, ramp_stride: 1 };
+
+/// The sweep's camera: the patch, the mean screen flat field `G` over the ROI, the dark
+/// signal per ladder step (measured when first used), the noise.
+struct ScreenCamera<'a> {
+    patch: &'a ScreenPatch,
+    gain: f64,
     /// Mean dark counts above the pedestal per ladder step, measured when first used.
     dark_counts: Vec<Option<f64>>,
     seed: u64,
     frames: usize,
 }
 
-impl ScreenCamera {
+impl ScreenCamera<'_> {
     fn roi_px(&self) -> u32 {
-        CAMERA_PX_PER_PROJECTOR_PX * PATCH_PROJECTOR_PX
+        self.patch.roi_px
     }
 
     fn next_seed(&mut self) -> u64 {
@@ -91,7 +138,7 @@ impl ScreenCamera {
         let image = Image::new(n, n, rates_e_per_sec.to_vec()).map_err(|e| e.to_string())?;
         let seed = self.next_seed();
         self.frames += 1;
-        Ok(self.sensor.expose(&image, exposure_secs, seed, 1).map_err(|e| e.to_string())?.samples)
+        Ok(self.patch.sensor.expose(&image, exposure_secs, seed, 1).map_err(|e| e.to_string())?.samples)
     }
 
     fn dark(&mut self, step: usize) -> Result<f64, String> {
@@ -101,7 +148,7 @@ impl ScreenCamera {
         let zeros = vec![0.0; (self.roi_px() * self.roi_px()) as usize];
         let mut sum = 0.0;
         for _ in 0..DARK_FRAMES {
-            sum += mean(&self.expose(&zeros, self.ladder_secs[step])?) - self.sensor.pedestal_counts;
+            sum += mean(&self.expose(&zeros, self.patch.ladder_secs[step])?) - self.patch.sensor.pedestal_counts;
         }
         let d = sum / DARK_FRAMES as f64;
         self.dark_counts[step] = Some(d);
@@ -110,35 +157,36 @@ impl ScreenCamera {
 
     /// Photo-electron rates per camera channel over the ROI for a uniform drive.
     fn rates(&self, drive: [f64; 3]) -> Result<[Vec<f64>; 3], String> {
-        let screen = self.rig.screen_radiance(&DriveFrame::Uniform(drive)).map_err(|e| e.to_string())?;
-        Ok([0, 1, 2].map(|c| self.seen.iter().map(|p| screen.radiance_rel[*p][c] * self.kappa).collect()))
+        let screen = self.patch.rig.screen_radiance(&DriveFrame::Uniform(drive)).map_err(|e| e.to_string())?;
+        Ok([0, 1, 2].map(|c| self.patch.seen.iter().map(|p| screen.radiance_rel[*p][c] * self.patch.kappa).collect()))
     }
 
     /// One patch: auto-exposure from ladder step `step` (updated), then `frames` frames.
     fn measure(&mut self, drive: [f64; 3], frames: usize, step: &mut usize) -> Result<PatchMeasurement, String> {
         let rates = self.rates(drive)?;
-        let well = self.sensor.full_well_electrons;
-        let k = self.sensor.effective_electrons_per_count();
-        let top = self.sensor.saturation_counts();
+        let (sensor, ladder) = (&self.patch.sensor, &self.patch.ladder_secs);
+        let well = sensor.full_well_electrons;
+        let k = sensor.effective_electrons_per_count();
+        let top = sensor.saturation_counts();
         // Metering: one frame per channel at the current step, stepping until it fits.
         loop {
-            let t = self.ladder_secs[*step];
+            let t = ladder[*step];
             let mut brightest = 0.0f64;
             let mut saturated = false;
             for r in &rates {
                 let z = self.expose(r, t)?;
                 saturated |= z.iter().any(|v| *v >= top);
-                brightest = brightest.max((mean(&z) - self.sensor.pedestal_counts) * k);
+                brightest = brightest.max((mean(&z) - sensor.pedestal_counts) * k);
             }
             if (saturated || brightest > 0.9 * well) && *step > 0 {
                 *step -= 1;
-            } else if !saturated && brightest * 2.0 < WELL_FILL * well && *step + 1 < self.ladder_secs.len() {
+            } else if !saturated && brightest * 2.0 < WELL_FILL * well && *step + 1 < ladder.len() {
                 *step += 1;
             } else {
                 break;
             }
         }
-        let t = self.ladder_secs[*step];
+        let t = ladder[*step];
         let dark = self.dark(*step)?;
         let mut counts = [0.0; 3];
         let mut variance = [0.0; 3];
@@ -149,17 +197,59 @@ impl ScreenCamera {
                 if z.iter().any(|v| *v >= top) {
                     return Err(format!("drive {drive:?}: saturated at {t} s after auto-exposure"));
                 }
-                sum += mean(&z) - self.sensor.pedestal_counts;
+                sum += mean(&z) - sensor.pedestal_counts;
             }
             let above_pedestal = sum / frames as f64;
             // Photon transfer: shot (signal and dark), read noise and quantisation.
-            let pixel_var_counts = (above_pedestal.max(0.0) * k + self.sensor.read_noise_electrons.powi(2)) / (k * k) + 1.0 / 12.0;
+            let pixel_var_counts = (above_pedestal.max(0.0) * k + sensor.read_noise_electrons.powi(2)) / (k * k) + 1.0 / 12.0;
             let samples = (frames * rates[c].len()) as f64;
             counts[c] = (above_pedestal - dark) / t / self.gain;
             variance[c] = pixel_var_counts / samples / (t * t * self.gain * self.gain);
         }
         Ok(PatchMeasurement { drive_rgb: drive, counts_per_sec_rgb: counts, variance_rgb: variance })
     }
+}
+
+/// A colour sweep measured and fitted.
+#[derive(Debug, Clone)]
+pub struct ColourMeasurement {
+    pub fit: ColourFit,
+    /// Camera frames taken (metering, dark and measurement).
+    pub frames: usize,
+}
+
+/// The sweep (module doc) through `patch`, rates divided by `gain` (the patch's mean
+/// screen flat field `G`; 1 where it is not known), its noise from `seed`, fitted by
+/// `fit_projector_colour`. The bench's check and the wizard's step.
+pub fn measure_projector_colour(patch: &ScreenPatch, gain: f64, shots: &SweepShots, seed: u64) -> Result<ColourMeasurement, String> {
+    if gain.is_nan() || gain <= 0.0 {
+        return Err("the patch at the screen's centre is not lit".into());
+    }
+    if shots.frames_per_patch == 0 || shots.black_frames == 0 || shots.ramp_stride == 0 {
+        return Err(format!("{shots:?}: frames and the ramp's stride are at least 1"));
+    }
+    let steps = patch.ladder_secs.len();
+    let mut camera = ScreenCamera { patch, gain, dark_counts: vec![None; steps], seed, frames: 0 };
+    // Bright to dark, so the auto-exposure walks one way.
+    let mut step = 0;
+    let mut mixes = Vec::new();
+    for level in [1.0, 0.75, 0.5] {
+        for bits in 1..8u32 {
+            mixes.push(camera.measure([0, 1, 2].map(|c| if bits & (1 << c) != 0 { level } else { 0.0 }), shots.frames_per_patch, &mut step)?);
+        }
+    }
+    let mut ramps: [Vec<PatchMeasurement>; 3] = Default::default();
+    for (c, ramp) in ramps.iter_mut().enumerate() {
+        step = 0;
+        for k in (1..DRIVE_LEVELS).rev().step_by(shots.ramp_stride) {
+            let mut d = [0.0; 3];
+            d[c] = k as f64 / (DRIVE_LEVELS - 1) as f64;
+            ramp.push(camera.measure(d, shots.frames_per_patch, &mut step)?);
+        }
+    }
+    let black = camera.measure([0.0; 3], shots.black_frames, &mut step)?;
+    let fit = fit_projector_colour(&ColourSweep { black, ramps, mixes }).map_err(|e| e.to_string())?;
+    Ok(ColourMeasurement { fit, frames: camera.frames })
 }
 
 fn mean(z: &[u16]) -> f64 {
@@ -183,55 +273,20 @@ pub struct ColourCheck {
 pub fn colour_check(seed: u64) -> Result<ColourCheck, String> {
     let started = Instant::now();
     let loaded = LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).map_err(|e| e.to_string())?;
-    let world = loaded.world.as_ref().ok_or("the twin rig has no [world]")?;
-    let spec = loaded.rig.cameras.first().ok_or("the twin rig has no camera")?;
-    let physics = loaded.rig.simulation.clone().ok_or("the twin rig has no [simulation]")?;
-    let sensor = vilcap_twin::devices::TwinCameraConfig::from_rig(spec, &physics, 0, seed)?.sensor;
-    let rig_world = crate::twin_world::rig_world(&loaded.rig, world, DECIMATION).map_err(|e| e.to_string())?;
-    let rig = PreparedRig::new(rig_world).map_err(|e| e.to_string())?;
-    let kappa = physics.white_signal_electrons_per_sec;
-    let truth = rig
-        .true_calibration(&TruthOptions { rig_name: loaded.rig.name.clone(), counts_per_sec_per_radiance_rel: kappa / sensor.effective_electrons_per_count(), ..Default::default() })
+    let patch = ScreenPatch::new(&loaded, 0)?;
+    let truth = patch
+        .rig
+        .true_calibration(&TruthOptions {
+            rig_name: loaded.rig.name.clone(),
+            counts_per_sec_per_radiance_rel: patch.kappa / patch.sensor.effective_electrons_per_count(),
+            ..Default::default()
+        })
         .map_err(|e| e.to_string())?;
-    let fp = rig.footprints();
-    let (w, h) = (fp.width_px, fp.height_px);
-    let (x0, y0) = (w / 2 - PATCH_PROJECTOR_PX / 2, h / 2 - PATCH_PROJECTOR_PX / 2);
-    let roi = CAMERA_PX_PER_PROJECTOR_PX * PATCH_PROJECTOR_PX;
-    let seen: Vec<usize> =
-        (0..roi * roi).map(|i| ((y0 + (i / roi) / CAMERA_PX_PER_PROJECTOR_PX) * w + x0 + (i % roi) / CAMERA_PX_PER_PROJECTOR_PX) as usize).collect();
+    let (w, seen, roi) = (patch.projector_px.0, &patch.seen, patch.roi_px);
     let flat = truth.screen_flat_field.as_ref().ok_or("the twin's truth has no screen flat field")?;
     let g_at = |p: usize| flat.gain_at(p as u32 % w, p as u32 / w).map_or(0.0, f64::from);
     let gain = seen.iter().map(|p| g_at(*p)).sum::<f64>() / seen.len() as f64;
-    if gain.is_nan() || gain <= 0.0 {
-        return Err("the patch at the screen's centre is not lit".into());
-    }
-    let (t_max, mut ladder_secs) = (spec.exposure_max_secs, vec![EXPOSURE_LADDER_MIN_SECS.max(spec.exposure_min_secs)]);
-    while let Some(t) = ladder_secs.last().map(|t| t * 2.0).filter(|t| *t <= t_max) {
-        ladder_secs.push(t);
-    }
-    let steps = ladder_secs.len();
-    let mut camera = ScreenCamera { rig, sensor, kappa, seen: seen.clone(), gain, ladder_secs, dark_counts: vec![None; steps], seed, frames: 0 };
-
-    // Bright to dark, so the auto-exposure walks one way.
-    let mut step = 0;
-    let mut mixes = Vec::new();
-    for level in [1.0, 0.75, 0.5] {
-        for bits in 1..8u32 {
-            mixes.push(camera.measure([0, 1, 2].map(|c| if bits & (1 << c) != 0 { level } else { 0.0 }), FRAMES_PER_PATCH, &mut step)?);
-        }
-    }
-    let mut ramps: [Vec<PatchMeasurement>; 3] = Default::default();
-    for (c, ramp) in ramps.iter_mut().enumerate() {
-        step = 0;
-        for k in (1..DRIVE_LEVELS).rev() {
-            let mut d = [0.0; 3];
-            d[c] = k as f64 / (DRIVE_LEVELS - 1) as f64;
-            ramp.push(camera.measure(d, FRAMES_PER_PATCH, &mut step)?);
-        }
-    }
-    let black = camera.measure([0.0; 3], BLACK_FRAMES, &mut step)?;
-    let fit = fit_projector_colour(&ColourSweep { black, ramps, mixes }).map_err(|e| e.to_string())?;
-    let frames = camera.frames;
+    let ColourMeasurement { fit, frames } = measure_projector_colour(&patch, gain, &BENCH_SHOTS, seed)?;
 
     let true_response = truth.projector_response.as_ref().ok_or("the twin's truth has no projector response")?;
     let true_cam = truth.cameras.first().ok_or("the twin's truth has no camera")?;

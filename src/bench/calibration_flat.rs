@@ -7,7 +7,7 @@
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use std::time::Instant;
-use vilcap_calibrate::{fit_camera_flat_field, FlatFrames};
+use vilcap_calibrate::{fit_camera_flat_field, FlatFieldFit, FlatFrames};
 use vilcap_twin::hash::splitmix64;
 use vilcap_twin::sensor::{radial_flat_field, Image, SensorModel};
 
@@ -27,6 +27,47 @@ fn true_flat(col: u32, row: u32) -> f64 {
     radial_flat_field(VIGNETTING_AT_CORNER, WIDTH_PX, HEIGHT_PX, col, row) * (1.0 - dust)
 }
 
+/// A flat-field measurement: the fit, and the first lit frame as raw counts.
+#[derive(Debug, Clone)]
+pub struct FlatMeasurement {
+    pub fit: FlatFieldFit,
+    pub first_lit: Vec<u16>,
+}
+
+/// How a flat field is taken: the frame size, the exposure, the light at a pixel with
+/// `V = 1`, the frames, and the noise seed (lit frame `k` is seeded `seed + k`, capped
+/// frame `k` `seed + 1000 + k`).
+#[derive(Debug, Clone, Copy)]
+pub struct FlatShots {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub exposure_secs: f64,
+    pub electrons_at_unit_gain: f64,
+    pub lit_frames: usize,
+    pub capped_frames: usize,
+    pub seed: u64,
+}
+
+/// Lit frames of a uniform target seen through `flat` (the camera's `V(u)`, row-major),
+/// capped frames, fitted by `fit_camera_flat_field`. The bench's figure and the
+/// wizard's step.
+pub fn measure_camera_flat_field(sensor: &SensorModel, flat: &[f64], shots: &FlatShots, threads: usize) -> Result<FlatMeasurement, String> {
+    let (w, h) = (shots.width_px, shots.height_px);
+    let photons_per_sec = shots.electrons_at_unit_gain / (sensor.quantum_efficiency * shots.exposure_secs);
+    let lit_image = Image::new(w, h, flat.iter().map(|v| v * photons_per_sec).collect()).map_err(|e| e.to_string())?;
+    let capped_image = Image::filled(w, h, 0.0).map_err(|e| e.to_string())?;
+    let expose =
+        |image: &Image<f64>, k: u64| sensor.expose(image, shots.exposure_secs, splitmix64(shots.seed.wrapping_add(k)), threads).map(|f| f.samples).map_err(|e| e.to_string());
+    let lit: Vec<Vec<u16>> = (0..shots.lit_frames as u64).map(|k| expose(&lit_image, k)).collect::<Result<_, _>>()?;
+    let capped: Vec<Vec<u16>> = (0..shots.capped_frames as u64).map(|k| expose(&capped_image, 1000 + k)).collect::<Result<_, _>>()?;
+    let lit_refs: Vec<&[u16]> = lit.iter().map(|f| f.as_slice()).collect();
+    let capped_refs: Vec<&[u16]> = capped.iter().map(|f| f.as_slice()).collect();
+    let fit = fit_camera_flat_field(&FlatFrames { width_px: w, height_px: h, lit: &lit_refs, capped: &capped_refs, saturation_counts: sensor.saturation_counts() })
+        .map_err(|e| e.to_string())?;
+    let first_lit = lit.into_iter().next().unwrap_or_default();
+    Ok(FlatMeasurement { fit, first_lit })
+}
+
 pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     if !(accuracy || timing) {
         return Ok(Vec::new());
@@ -35,16 +76,16 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     let sensor = SensorModel::reference();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let truth: Vec<f64> = (0..HEIGHT_PX).flat_map(|r| (0..WIDTH_PX).map(move |c| true_flat(c, r))).collect();
-    let photons_per_sec = PEAK_ELECTRONS / (sensor.quantum_efficiency * EXPOSURE_SECS);
-    let lit_image = Image::new(WIDTH_PX, HEIGHT_PX, truth.iter().map(|v| v * photons_per_sec).collect()).map_err(|e| e.to_string())?;
-    let capped_image = Image::filled(WIDTH_PX, HEIGHT_PX, 0.0).map_err(|e| e.to_string())?;
-    let expose = |image: &Image<f64>, k: u64| sensor.expose(image, EXPOSURE_SECS, splitmix64(0xF1A7 + k), threads).map(|f| f.samples).map_err(|e| e.to_string());
-    let lit: Vec<Vec<u16>> = (0..LIT_FRAMES as u64).map(|k| expose(&lit_image, k)).collect::<Result<_, _>>()?;
-    let capped: Vec<Vec<u16>> = (0..CAPPED_FRAMES as u64).map(|k| expose(&capped_image, 1000 + k)).collect::<Result<_, _>>()?;
-    let lit_refs: Vec<&[u16]> = lit.iter().map(|f| f.as_slice()).collect();
-    let capped_refs: Vec<&[u16]> = capped.iter().map(|f| f.as_slice()).collect();
-    let fit = fit_camera_flat_field(&FlatFrames { width_px: WIDTH_PX, height_px: HEIGHT_PX, lit: &lit_refs, capped: &capped_refs, saturation_counts: sensor.saturation_counts() })
-        .map_err(|e| e.to_string())?;
+    let shots = FlatShots {
+        width_px: WIDTH_PX,
+        height_px: HEIGHT_PX,
+        exposure_secs: EXPOSURE_SECS,
+        electrons_at_unit_gain: PEAK_ELECTRONS,
+        lit_frames: LIT_FRAMES,
+        capped_frames: CAPPED_FRAMES,
+        seed: 0xF1A7,
+    };
+    let fit = measure_camera_flat_field(&sensor, &truth, &shots, threads)?.fit;
     let estimate = &fit.flat_field.map.image.channels[0].1;
     let truth_mean = truth.iter().sum::<f64>() / truth.len() as f64;
     let rms = (estimate.iter().zip(&truth).map(|(e, t)| (*e as f64 - t / truth_mean).powi(2)).sum::<f64>() / truth.len() as f64).sqrt();

@@ -32,12 +32,18 @@
 //! over the poses. The recovered non-orthogonality, pan direction and tilt-axis line are
 //! compared with the truth after moving the fit into the rig and board frames (true
 //! extrinsics; frames only, so gauge-free quantities).
+//!
+//! **Shared.** `twin_unit` (a rig's unit) and `measure_kinematics` (a grid of poses
+//! rendered, tracked and fitted; the true pose only renders the images) are the
+//! wizard's kinematics step too; `KinematicsMeasurement::rig_kinematics` is the fit in
+//! the rig and board frames.
 
 use crate::bench::drivers_board::BoardScene;
 use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
 use crate::bench::figure::{Bound, Figure, Kind};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::time::Instant;
+use vilcap_api::Frame;
 use vilcap_apriltag::{AprilTagTracker, TrackerConfig};
 use vilcap_calibrate::{calibrate_kinematics, canonical_kinematics, pose_residual, reframe_kinematics, KinematicsConfig, KinematicsFit, KinematicsObservation, PoseSigma};
 use vilcap_scene::calibration::PanTiltKinematics;
@@ -89,7 +95,12 @@ impl TwinUnit {
 /// The FLIR twin: the twin rig's `[world.pan_tilt]` within its `[pan_tilt]` limits.
 pub fn flir_twin() -> Result<TwinUnit, String> {
     let rig = LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).map_err(|e| e.to_string())?;
-    let world = rig.world.as_ref().ok_or("the twin rig has no [world]")?;
+    twin_unit(&rig)
+}
+
+/// A rig's unit on the twin: its `[world.pan_tilt]` within its `[pan_tilt]` limits.
+pub fn twin_unit(rig: &LoadedRig) -> Result<TwinUnit, String> {
+    let world = rig.world.as_ref().ok_or_else(|| format!("rig {} has no [world]: the twin has no unit to move", rig.rig.name))?;
     let limits = &rig.rig.pan_tilt;
     Ok(TwinUnit {
         physics: world.spec.pan_tilt.clone(),
@@ -162,32 +173,71 @@ fn lerp(range: [f64; 2], u: f64) -> f64 {
     range[0] + (range[1] - range[0]) * u
 }
 
-/// Renders and tracks the training grid of `unit`, fits, and judges the fit on
-/// `heldout` poses.
-pub fn kinematics_check(unit: &TwinUnit, heldout: usize, seed: u64) -> Result<KinematicsCheck, String> {
-    let scene = BoardScene::new(seed, threads())?;
+/// The training poses tracked and fitted — nothing of the twin's truth. Shared by the
+/// bench (`kinematics_check`) and the wizard.
+pub struct KinematicsMeasurement {
+    /// The grid's poses, pan × tilt.
+    pub grid: [usize; 2],
+    pub observations: Vec<KinematicsObservation>,
+    /// Encoder readings (pan, tilt) of the poses the tracker found no board in.
+    pub missed_readings_rad: Vec<[f64; 2]>,
+    /// The fit, in the pose camera's frame and the tag board's (`T`).
+    pub fit: KinematicsFit,
+    /// The pose camera in the rig frame (its extrinsics, known).
+    pub world_from_camera: Isometry3<f64>,
+    /// The tag board's frame in the board frame `B` (how it is laid on the unit).
+    pub board_from_tag: Isometry3<f64>,
+    /// The tag board's centre in `T`.
+    pub centre_m: Point3<f64>,
+    /// The frame of the grid's middle pose.
+    pub middle_frame: Option<Frame>,
+    pub fit_secs: f64,
+    pub render_track_secs: f64,
+}
+
+impl KinematicsMeasurement {
+    /// The fit moved into the rig frame `W` and the board frame `B` (canonical form):
+    /// what a calibration set's `pan_tilt` holds.
+    pub fn rig_kinematics(&self) -> PanTiltKinematics {
+        canonical_kinematics(&reframe_kinematics(&self.fit.kinematics, &self.world_from_camera, &self.board_from_tag.inverse()))
+    }
+}
+
+/// Renders and tracks a `pan_steps` × `tilt_steps` grid of `unit`'s poses evenly over
+/// its limits (module doc) and fits the kinematics. Noise from `seed`; the results do
+/// not depend on `threads`.
+pub fn measure_kinematics(unit: &TwinUnit, pan_steps: usize, tilt_steps: usize, seed: u64, threads: usize) -> Result<KinematicsMeasurement, String> {
+    if pan_steps < 2 || tilt_steps < 2 {
+        return Err(format!("a {pan_steps} × {tilt_steps} grid of poses does not turn both axes"));
+    }
+    let scene = BoardScene::new(seed, threads.max(1))?;
     let mut tracker = AprilTagTracker::new("kinematics-bench-tracker", &scene.board, scene.intrinsics(), &TrackerConfig::default()).map_err(|e| e.to_string())?;
     let truth: PanTiltKinematics = unit.physics.kinematics();
     let world_from_camera = world_from_camera(&unit.physics);
     let camera_from_world = world_from_camera.inverse();
     let board_from_tag = board_from_tag(&scene);
     let centre = scene.centre_m();
+    // The true board pose renders the images (the twin's world), nothing else uses it.
     let camera_from_tag = |angles: [f64; 2]| camera_from_world * truth.world_from_board(angles[0], angles[1]) * board_from_tag;
 
     let started = Instant::now();
     let mut observations = Vec::new();
-    let mut missed = 0;
+    let mut missed_readings_rad = Vec::new();
+    let mut middle_frame = None;
     let mut k = 0u64;
-    for i in 0..TRAINING_PAN_STEPS {
-        for j in 0..TRAINING_TILT_STEPS {
-            let pan = lerp(unit.pan_range_rad, i as f64 / (TRAINING_PAN_STEPS - 1) as f64);
-            let tilt = lerp(unit.tilt_range_rad, j as f64 / (TRAINING_TILT_STEPS - 1) as f64);
+    for i in 0..pan_steps {
+        for j in 0..tilt_steps {
+            let pan = lerp(unit.pan_range_rad, i as f64 / (pan_steps - 1) as f64);
+            let tilt = lerp(unit.tilt_range_rad, j as f64 / (tilt_steps - 1) as f64);
             let (reading, angles) = unit.pose(pan, tilt, seed, k);
             let frame = scene.frame(&camera_from_tag(angles), k as usize)?;
             k += 1;
             match tracker.estimate(&frame).map_err(|e| e.to_string())? {
                 Some(est) => observations.push(KinematicsObservation::new(reading[0], reading[1], est.camera_from_board)),
-                None => missed += 1,
+                None => missed_readings_rad.push(reading),
+            }
+            if (i, j) == (pan_steps / 2, tilt_steps / 2) {
+                middle_frame = Some(frame);
             }
         }
     }
@@ -196,6 +246,20 @@ pub fn kinematics_check(unit: &TwinUnit, heldout: usize, seed: u64) -> Result<Ki
     let started = Instant::now();
     let fit = calibrate_kinematics(&observations, &config).map_err(|e| e.to_string())?;
     let fit_secs = started.elapsed().as_secs_f64();
+    Ok(KinematicsMeasurement { grid: [pan_steps, tilt_steps], observations, missed_readings_rad, fit, world_from_camera, board_from_tag, centre_m: centre, middle_frame, fit_secs, render_track_secs })
+}
+
+/// Renders and tracks the training grid of `unit`, fits, and judges the fit on
+/// `heldout` poses.
+pub fn kinematics_check(unit: &TwinUnit, heldout: usize, seed: u64) -> Result<KinematicsCheck, String> {
+    let m = measure_kinematics(unit, TRAINING_PAN_STEPS, TRAINING_TILT_STEPS, seed, threads())?;
+    let truth: PanTiltKinematics = unit.physics.kinematics();
+    let world_from_camera = m.world_from_camera;
+    let camera_from_world = world_from_camera.inverse();
+    let board_from_tag = m.board_from_tag;
+    let centre = m.centre_m;
+    let camera_from_tag = |angles: [f64; 2]| camera_from_world * truth.world_from_board(angles[0], angles[1]) * board_from_tag;
+    let fit = m.fit;
 
     let (mut rot2, mut centre2, mut rot_max, mut centre_max) = (0.0, 0.0, 0.0f64, 0.0f64);
     for h in 0..heldout as u64 {
@@ -216,8 +280,8 @@ pub fn kinematics_check(unit: &TwinUnit, heldout: usize, seed: u64) -> Result<Ki
     let want = canonical_kinematics(&truth);
     let angle = |a: &[f64; 3], b: &[f64; 3]| Vector3::from(*a).normalize().dot(&Vector3::from(*b).normalize()).clamp(-1.0, 1.0).acos();
     Ok(KinematicsCheck {
-        training_poses: observations.len(),
-        training_missed: missed,
+        training_poses: m.observations.len(),
+        training_missed: m.missed_readings_rad.len(),
         heldout_poses: heldout,
         heldout_rotation_rms_rad: rms(rot2),
         heldout_rotation_max_rad: rot_max,
@@ -229,8 +293,8 @@ pub fn kinematics_check(unit: &TwinUnit, heldout: usize, seed: u64) -> Result<Ki
         tilt_axis_point_error_m: (Point3::from(recovered.tilt_axis_point_board_m) - Point3::from(want.tilt_axis_point_board_m)).norm(),
         encoder_step_rad: unit.physics.encoder_step_rad(),
         fit,
-        fit_secs,
-        render_track_secs,
+        fit_secs: m.fit_secs,
+        render_track_secs: m.render_track_secs,
     })
 }
 

@@ -42,13 +42,17 @@
 //! `CORNER_SHIFT_M` so that it crosses projected tags, which are dropped) — fold
 //! error in projector pixels (largest distance of the true fold's pixels from the fitted
 //! line) and each wall's point error.
+//!
+//! **Shared.** `screen_setup` (a rig's world, board and object point) and
+//! `measure_planar_screen` (the three frames, detected, fitted) use nothing of the truth:
+//! the wizard's planar-screen step runs them on its rig.
 
 use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
 use crate::bench::figure::{Bound, Figure, Kind};
 use nalgebra::{Isometry3, Matrix3, Point2, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::time::Instant;
 use vilcap_apriltag::twin_board::board_texture;
-use vilcap_apriltag::{frame_to_gray, tag_observations, Board, CornerRefinement, Detector, DetectorConfig, PoseConfig, PoseSolver, RenderScale, TagObservation, BLACK};
+use vilcap_apriltag::{frame_to_gray, tag_observations, Board, CornerRefinement, Detector, DetectorConfig, GrayImage, PoseConfig, PoseSolver, RenderScale, TagObservation, BLACK};
 use vilcap_calibrate::{calibrate_planar_screen, PlanarScreenFit, PlanarScreenInput, ProjectedPoint};
 use vilcap_scene::calibration::{CameraIntrinsics, DistortionModel, Pose, ScreenGeometry, INTRINSICS_FORMAT_VERSION};
 use vilcap_scene::LoadedRig;
@@ -133,25 +137,28 @@ struct Camera {
     lens: LensMap,
     detector: Detector,
     camera_from_world: Isometry3<f64>,
+    threads: usize,
 }
 
 impl Camera {
-    fn new() -> Result<Camera, String> {
+    fn new(threads: usize) -> Result<Camera, String> {
         let intrinsics = camera_intrinsics();
         let lens = LensMap::new(&intrinsics).map_err(|e| e.to_string())?;
-        let config = DetectorConfig { quad_decimate: 1.0, refine_edges: true, nthreads: threads().clamp(1, 256) as u32, ..DetectorConfig::default() };
+        let threads = threads.max(1);
+        let config = DetectorConfig { quad_decimate: 1.0, refine_edges: true, nthreads: threads.clamp(1, 256) as u32, ..DetectorConfig::default() };
         let detector = Detector::new(&config).map_err(|e| e.to_string())?;
-        Ok(Camera { intrinsics, lens, detector, camera_from_world: world_from_camera().inverse() })
+        Ok(Camera { intrinsics, lens, detector, camera_from_world: world_from_camera().inverse(), threads })
     }
 
-    /// Reflectance → the frame's tags, in OpenCV's convention.
-    fn observe(&mut self, reflectance: &Image<f64>, seed: u64, cells_per_side: f64) -> Result<Vec<TagObservation>, String> {
-        let shot = TargetShot { sensor: SensorModel::reference(), exposure_secs: 0.01, white_photons_per_sec: 1.3e6, vignetting_at_corner: 0.2, seed, threads: threads() };
+    /// Reflectance → the frame's tags, in OpenCV's convention, and the frame in grey.
+    fn observe(&mut self, reflectance: &Image<f64>, seed: u64, cells_per_side: f64) -> Result<(Vec<TagObservation>, GrayImage), String> {
+        let shot = TargetShot { sensor: SensorModel::reference(), exposure_secs: 0.01, white_photons_per_sec: 1.3e6, vignetting_at_corner: 0.2, seed, threads: self.threads };
         let stamp = FrameStamp { camera: "screen-calibration".into(), sequence_number: seed, exposure_start: vilcap_api::ClockTime::ZERO, received: vilcap_api::ClockTime::ZERO, device_timestamp_secs: None };
         let frame = shot.frame(reflectance, stamp).map_err(|e| e.to_string())?;
         let gray = frame_to_gray(&frame).map_err(|e| e.to_string())?;
         let detections = self.detector.detect(&gray).map_err(|e| e.to_string())?;
-        tag_observations(&detections, &gray, &CornerRefinement::default(), cells_per_side).map_err(|e| e.to_string())
+        let obs = tag_observations(&detections, &gray, &CornerRefinement::default(), cells_per_side).map_err(|e| e.to_string())?;
+        Ok((obs, gray))
     }
 
     /// A printed board at `world_from_tags`, seen and solved: `camera_from_tags`.
@@ -166,10 +173,10 @@ impl Camera {
             }
         }
         let texture = board_texture(board).map_err(|e| e.to_string())?;
-        let options = TargetRenderOptions { psf_sigma_px: 0.5, threads: threads() };
+        let options = TargetRenderOptions { psf_sigma_px: 0.5, threads: self.threads };
         let reflectance = render_target(&self.intrinsics, &self.lens, &camera_from_tags, &texture, &options).map_err(|e| e.to_string())?;
         let cells = board.tag_size_m / board.cell_size_m().map_err(|e| e.to_string())?;
-        let obs = self.observe(&reflectance, seed, cells)?;
+        let (obs, _) = self.observe(&reflectance, seed, cells)?;
         let solver = PoseSolver::new(board, &self.intrinsics, &PoseConfig::default()).map_err(|e| e.to_string())?;
         let est = solver.solve(&obs).map_err(|e| e.to_string())?.ok_or_else(|| format!("board with tags from {}: no pose ({} tags seen)", board.first_id, obs.len()))?;
         Ok(est.camera_from_board)
@@ -188,7 +195,7 @@ fn render_screen(camera: &Camera, rig: &PreparedRig, pattern: &TargetTexture) ->
     let (pw, ph) = (pin.width_px as usize, pin.height_px as usize);
     let gain = rig.flat_field();
     let leak = world.projector.black_leak_rel.iter().sum::<f64>() / 3.0;
-    let options = TargetRenderOptions { psf_sigma_px: 0.5, threads: threads() };
+    let options = TargetRenderOptions { psf_sigma_px: 0.5, threads: camera.threads };
     let mut sum: Option<Vec<f64>> = None;
     for panel in &world.screen.panels {
         let (nx, ny) = ((panel.width_m / SCREEN_TEXEL_M).ceil() as usize, (panel.height_m / SCREEN_TEXEL_M).ceil() as usize);
@@ -250,13 +257,33 @@ pub struct ScreenCheck {
     pub fit_secs: f64,
 }
 
-/// Calibrate `rig_world`'s screen from the calibration camera's images and judge it.
-pub fn screen_check(rig_world: RigWorld, world_from_board: &Isometry3<f64>, tracking: &Board, object_world_m: &Point3<f64>, seed: u64) -> Result<ScreenCheck, String> {
-    let panels = rig_world.screen.panels.clone();
-    let rig = PreparedRig::new(rig_world).map_err(|e| e.to_string())?;
-    let truth = rig.true_calibration(&TruthOptions { counts_per_sec_per_radiance_rel: 1.0, ..Default::default() }).map_err(|e| e.to_string())?;
-    let truth = truth.screen.ok_or("the twin's truth has no screen")?;
-    let mut camera = Camera::new()?;
+/// What the calibration camera saw of the screen from its one position, and the fit —
+/// nothing of the twin's truth (the sheets lie on the twin's panels, as a person tapes
+/// them on the real screen). Shared by the bench (`screen_check`) and the wizard.
+pub struct ScreenMeasurement {
+    pub fit: PlanarScreenFit,
+    /// Projected tags the detector found (each gives four points).
+    pub tags_found: usize,
+    pub points: usize,
+    /// One per screen plane.
+    pub sheets: usize,
+    /// The frame of the projected tags, as the detector saw it.
+    pub image: GrayImage,
+    /// The projected pattern and its origin in projector pixels.
+    pub pattern: Board,
+    pub pattern_origin_px: [f64; 2],
+    pub fit_secs: f64,
+}
+
+/// The calibration camera's three frames of `rig`'s screen (module doc: the tracking
+/// board at `world_from_board`, a sheet per plane, the projected tags), detected and
+/// fitted by `calibrate_planar_screen`. Noise from `seed`; the results do not depend on
+/// `threads`.
+pub fn measure_planar_screen(rig: &PreparedRig, world_from_board: &Isometry3<f64>, tracking: &Board, seed: u64, threads: usize) -> Result<ScreenMeasurement, String> {
+    let panels = rig.world().screen.panels.clone();
+    let pin = &rig.world().projector.pinhole;
+    let (pw, ph) = (pin.width_px, pin.height_px);
+    let mut camera = Camera::new(threads)?;
     let world_from_tags = world_from_board * centred_from_tags(tracking);
     let camera_from_board = camera.solve_board(tracking, &world_from_tags, splitmix64(seed))?;
     // A sheet on each panel, centred 0.3 m from the fold on a corner screen.
@@ -272,7 +299,6 @@ pub fn screen_check(rig_world: RigWorld, world_from_board: &Isometry3<f64>, trac
         camera_from_sheets.push(camera.solve_board(&sheet, &(at * centred_from_tags(&sheet)), splitmix64(seed ^ (k as u64 + 11)))?);
     }
     // The projected tags.
-    let (pw, ph) = (truth.projector_width_px, truth.projector_height_px);
     let (board, origin) = pattern(pw, ph)?;
     let scale = RenderScale::per_cell(&board, 1, 1).map_err(|e| e.to_string())?;
     let img = board.render(&scale).map_err(|e| e.to_string())?;
@@ -284,8 +310,8 @@ pub fn screen_check(rig_world: RigWorld, world_from_board: &Isometry3<f64>, trac
         origin_m: [origin[0] - scale.margin_m, origin[1] - scale.margin_m],
         background_reflectance: 0.0,
     };
-    let reflectance = render_screen(&camera, &rig, &texture)?;
-    let obs = camera.observe(&reflectance, splitmix64(seed ^ 0x5C4E), 8.0)?;
+    let reflectance = render_screen(&camera, rig, &texture)?;
+    let (obs, image) = camera.observe(&reflectance, splitmix64(seed ^ 0x5C4E), 8.0)?;
     let mut points = Vec::new();
     let mut tags_found = 0;
     for o in obs.iter().filter(|o| board.tag_ids().contains(&o.id)) {
@@ -295,23 +321,27 @@ pub fn screen_check(rig_world: RigWorld, world_from_board: &Isometry3<f64>, trac
             points.push(ProjectedPoint { group: o.id, image_px, projector_px: [origin[0] + c.x, origin[1] + c.y] });
         }
     }
-    let input = PlanarScreenInput {
-        intrinsics: camera.intrinsics.clone(),
-        world_from_board: world_from_tags,
-        camera_from_board,
-        camera_from_sheets,
-        points,
-        projector_width_px: pw,
-        projector_height_px: ph,
-    };
+    let n_points = points.len();
+    let sheets = camera_from_sheets.len();
+    let input = PlanarScreenInput { intrinsics: camera.intrinsics.clone(), world_from_board: world_from_tags, camera_from_board, camera_from_sheets, points, projector_width_px: pw, projector_height_px: ph };
     let started = Instant::now();
     let fit = calibrate_planar_screen(&input).map_err(|e| e.to_string())?;
     let fit_secs = started.elapsed().as_secs_f64();
-    let on_screen = board
-        .tag_ids()
-        .filter(|id| board.tag_corners_m(*id).is_ok_and(|cs| cs.iter().all(|c| pixel_on_screen(&rig, [origin[0] + c.x, origin[1] + c.y]))))
-        .count();
-    judge(&rig, &truth, &fit, object_world_m, tags_found, on_screen, fit_secs)
+    Ok(ScreenMeasurement { fit, tags_found, points: n_points, sheets, image, pattern: board, pattern_origin_px: origin, fit_secs })
+}
+
+/// Calibrate `rig_world`'s screen from the calibration camera's images and judge it.
+pub fn screen_check(rig_world: RigWorld, world_from_board: &Isometry3<f64>, tracking: &Board, object_world_m: &Point3<f64>, seed: u64) -> Result<ScreenCheck, String> {
+    let rig = PreparedRig::new(rig_world).map_err(|e| e.to_string())?;
+    let truth = rig.true_calibration(&TruthOptions { counts_per_sec_per_radiance_rel: 1.0, ..Default::default() }).map_err(|e| e.to_string())?;
+    let truth = truth.screen.ok_or("the twin's truth has no screen")?;
+    let m = measure_planar_screen(&rig, world_from_board, tracking, seed, threads())?;
+    if (truth.projector_width_px, truth.projector_height_px) != (m.fit.geometry.projector_width_px, m.fit.geometry.projector_height_px) {
+        return Err("the twin's truth and its projector differ in resolution".into());
+    }
+    let (board, origin) = (&m.pattern, m.pattern_origin_px);
+    let on_screen = board.tag_ids().filter(|id| board.tag_corners_m(*id).is_ok_and(|cs| cs.iter().all(|c| pixel_on_screen(&rig, [origin[0] + c.x, origin[1] + c.y])))).count();
+    judge(&rig, &truth, &m.fit, object_world_m, m.tags_found, on_screen, m.fit_secs)
 }
 
 /// Whether the projector pixel nearest `p` lands on the screen (the twin's footprints).
@@ -392,7 +422,14 @@ fn fold_distance_px(truth: &[f64; 3], est: &[f64; 3], w: u32, h: u32) -> f64 {
 /// object's reference point in `W`.
 fn twin_rig() -> Result<(RigWorld, Isometry3<f64>, Board, Point3<f64>), String> {
     let rig = LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).map_err(|e| e.to_string())?;
-    let world = rig.world.as_ref().ok_or("the twin rig has no [world]")?;
+    screen_setup(&rig)
+}
+
+/// A rig's `[world]` as the renderer's world (full projector resolution), the tracking
+/// board's grid frame in `W` at pan = tilt = 0 (the rig's kinematics), the board as
+/// `vilcap_apriltag` draws it, and the object's reference point in `W`.
+pub fn screen_setup(rig: &LoadedRig) -> Result<(RigWorld, Isometry3<f64>, Board, Point3<f64>), String> {
+    let world = rig.world.as_ref().ok_or_else(|| format!("rig {} has no [world]: the twin has nothing to render", rig.rig.name))?;
     let rig_world = crate::twin_world::rig_world(&rig.rig, world, 1).map_err(|e| e.to_string())?;
     let world_from_b = world.world_from_board(0.0, 0.0);
     let spec = &world.spec.board;

@@ -43,12 +43,17 @@
 //!   (`PLANE_SHIFT_M`, `PLANE_TURN_RAD`; the planar fit itself is not rerun here);
 //! - the seed's Table 5.1: the end-to-end figure with the radius given off by −2, −1,
 //!   +1, +2 % (limb fit and reflection both use the wrong radius).
+//!
+//! **Shared.** `sphere_rig` (any rig's world, the sphere at a point, the camera at a
+//! place) and `measure_sphere` (the frames, the outline fit and the ray fit onto a given
+//! plane) use nothing of the truth: the wizard's sphere step runs them on its rig.
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use nalgebra::{Isometry3, Point2, Point3, UnitQuaternion, Vector3};
 use std::time::Instant;
 use vilcap_calibrate::{
-    block_frame_bits, block_lit_in_frame, calibrate_sphere_rays, decode_blocks, find_blobs, fit_sphere_limb, BlobConfig, BlockObservation, LimbConfig, MonoImage, SphereRayConfig, SphereRayFit, SphereRayInput,
+    block_frame_bits, block_lit_in_frame, calibrate_sphere_rays, decode_blocks, find_blobs, fit_sphere_limb, BlobConfig, BlockObservation, LimbConfig, MonoImage, SphereLimbFit, SphereRayConfig, SphereRayFit,
+    SphereRayInput,
 };
 use vilcap_scene::calibration::{CameraIntrinsics, ScreenGeometry};
 use vilcap_twin::geometry::Camera;
@@ -75,29 +80,54 @@ fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-struct Setup {
+/// The sphere in a rig's world and the calibration camera that sees it.
+pub struct SphereRig {
     rig: PreparedRig,
-    truth: ScreenGeometry,
     o: Point3<f64>,
     /// The full calibration camera (its model is given to the fit).
     camera: Camera,
 }
 
-fn setup() -> Result<Setup, String> {
-    let mut world = RigWorld::default();
+/// The bench's setup: the lab rig (`RigWorld::default`), the sphere at its object's
+/// reference point, the camera at cam0's place.
+fn setup() -> Result<SphereRig, String> {
+    let world = RigWorld::default();
     let o = Point3::from(world.object.as_ref().map_or([0.0; 3], |ob| ob.reference_point_board_m));
+    sphere_rig(world, o, SPHERE_RADIUS_M, CAMERA_EYE_M)
+}
+
+/// `world` with its object replaced by a chrome sphere of `radius_m` at `o` (in `W`),
+/// seen by a 1600 × 1600 calibration camera at `eye_m` looking at it, its focal length
+/// set so that the disc's radius is `DISC_RADIUS_PX`.
+pub fn sphere_rig(mut world: RigWorld, o: Point3<f64>, radius_m: f64, eye_m: [f64; 3]) -> Result<SphereRig, String> {
     world.object = None;
-    world.mirror_sphere = Some(MirrorSphere::chrome([o.x, o.y, o.z], SPHERE_RADIUS_M));
-    let d = (Vector3::from(CAMERA_EYE_M) - o.coords).norm();
-    let alpha = (SPHERE_RADIUS_M / d).asin();
+    world.mirror_sphere = Some(MirrorSphere::chrome([o.x, o.y, o.z], radius_m));
+    let d = (Vector3::from(eye_m) - o.coords).norm();
+    if d.is_nan() || d <= radius_m {
+        return Err(format!("the calibration camera at {eye_m:?} is inside the sphere"));
+    }
+    let alpha = (radius_m / d).asin();
     let f_px = DISC_RADIUS_PX / alpha.tan();
     let fov_y = 2.0 * (0.5 * f64::from(CAMERA_SIZE_PX) / f_px).atan();
-    let camera = Camera::look_at(CAMERA_SIZE_PX, CAMERA_SIZE_PX, fov_y, CAMERA_EYE_M, [o.x, o.y, o.z], [0.0, 0.0, 1.0]).map_err(|e| e.to_string())?;
+    let camera = Camera::look_at(CAMERA_SIZE_PX, CAMERA_SIZE_PX, fov_y, eye_m, [o.x, o.y, o.z], [0.0, 0.0, 1.0]).map_err(|e| e.to_string())?;
     world.cameras = vec![RigCamera { name: "sphere-calibration".into(), pinhole: roi_camera(&camera, [0, 0], [16, 16])?, body: None }];
     let rig = PreparedRig::new(world).map_err(|e| e.to_string())?;
-    let truth = rig.true_calibration(&TruthOptions { counts_per_sec_per_radiance_rel: 1.0, ..Default::default() }).map_err(|e| e.to_string())?;
-    let truth = truth.screen.ok_or("the twin's truth has no screen")?;
-    Ok(Setup { rig, truth, o, camera })
+    Ok(SphereRig { rig, o, camera })
+}
+
+impl SphereRig {
+    /// The calibration camera's model and pose (given to the fits).
+    pub fn intrinsics(&self) -> CameraIntrinsics {
+        self.camera.intrinsics()
+    }
+    /// The calibration camera's focal length, pixels.
+    pub fn camera_focal_px(&self) -> f64 {
+        self.camera.fx_px
+    }
+    pub fn projector_px(&self) -> [u32; 2] {
+        let fp = self.rig.footprints();
+        [fp.width_px, fp.height_px]
+    }
 }
 
 /// The region [x0, x0 + w) × [y0, y0 + h) of `full` as a camera of its own.
@@ -164,16 +194,16 @@ impl Shot {
         Ok(Shot { sensor, photons_per_sec_per_rel })
     }
 
-    fn take(&self, w: u32, h: u32, origin: [u32; 2], radiance_rel: &[f64], seed: u64) -> Result<MonoImage, String> {
+    fn take(&self, w: u32, h: u32, origin: [u32; 2], radiance_rel: &[f64], seed: u64, threads: usize) -> Result<MonoImage, String> {
         let photons = Image::new(w, h, radiance_rel.iter().map(|v| v * self.photons_per_sec_per_rel).collect()).map_err(|e| e.to_string())?;
-        let frame = self.sensor.expose(&photons, EXPOSURE_SECS, seed, threads()).map_err(|e| e.to_string())?;
+        let frame = self.sensor.expose(&photons, EXPOSURE_SECS, seed, threads.max(1)).map_err(|e| e.to_string())?;
         let pixels = frame.samples.iter().map(|s| (f64::from(*s) - self.sensor.pedestal_counts) as f32).collect();
         MonoImage::new(w, h, [f64::from(origin[0]), f64::from(origin[1])], pixels).map_err(|e| e.to_string())
     }
 }
 
 /// The limb image (module doc): sphere under uniform room light on a dark backdrop.
-fn limb_image(s: &Setup, seed: u64) -> Result<MonoImage, String> {
+fn limb_image(s: &SphereRig, seed: u64, threads: usize) -> Result<MonoImage, String> {
     let cam = &s.camera;
     let centre_px = cam.project([s.o.x, s.o.y, s.o.z]).ok_or("the sphere is behind the camera")?;
     let half = (DISC_RADIUS_PX * 1.1 + 24.0).ceil() as i64;
@@ -216,7 +246,7 @@ fn limb_image(s: &Setup, seed: u64) -> Result<MonoImage, String> {
     }
     let img = gaussian_blur(&img, w, h, 0.7);
     let peak = img.iter().copied().fold(0.0, f64::max);
-    Shot::exposing(peak)?.take(size[0], size[1], origin, &img, seed)
+    Shot::exposing(peak)?.take(size[0], size[1], origin, &img, seed, threads)
 }
 
 fn gaussian_blur(img: &[f64], w: usize, h: usize, sigma: f64) -> Vec<f64> {
@@ -250,7 +280,7 @@ struct Measured {
 }
 
 /// The block frames rendered, exposed and reduced to named centroids.
-fn measure_blocks(s: &Setup, centres: &[[u32; 2]], seed: u64) -> Result<Measured, String> {
+fn measure_blocks(s: &SphereRig, centres: &[[u32; 2]], seed: u64, threads: usize) -> Result<Measured, String> {
     let started = Instant::now();
     let cam = &s.camera;
     let centre_px = cam.project([s.o.x, s.o.y, s.o.z]).ok_or("the sphere is behind the camera")?;
@@ -260,9 +290,9 @@ fn measure_blocks(s: &Setup, centres: &[[u32; 2]], seed: u64) -> Result<Measured
     let mut world = s.rig.world().clone();
     world.cameras[0].pinhole = roi_camera(cam, origin, size)?;
     let rig = PreparedRig::new(world).map_err(|e| e.to_string())?;
-    let options = RigRenderOptions { psf_sigma_px: Some(1.0), mirror_cells_per_axis: 4, threads: threads(), ..RigRenderOptions::default() };
+    let options = RigRenderOptions { psf_sigma_px: Some(1.0), mirror_cells_per_axis: 4, threads: threads.max(1), ..RigRenderOptions::default() };
     let cache = rig.prepare_pose(0, &Isometry3::identity(), &options).map_err(|e| e.to_string())?;
-    let (pw, ph) = (s.truth.projector_width_px, s.truth.projector_height_px);
+    let [pw, ph] = s.projector_px();
     let n = centres.len();
     let bits = block_frame_bits(n);
     let mut frames = Vec::with_capacity(bits + 1);
@@ -277,7 +307,7 @@ fn measure_blocks(s: &Setup, centres: &[[u32; 2]], seed: u64) -> Result<Measured
     let config = BlobConfig::default();
     let mut blobs = Vec::new();
     for (f, frame) in frames.iter().enumerate() {
-        let image = shot.take(size[0], size[1], origin, frame, splitmix64(seed ^ (f as u64 + 1)))?;
+        let image = shot.take(size[0], size[1], origin, frame, splitmix64(seed ^ (f as u64 + 1)), threads)?;
         blobs.push(find_blobs(&image, &config).map_err(|e| e.to_string())?);
     }
     let decoded = decode_blocks(&blobs[0], &blobs[1..], n, 2.0).map_err(|e| e.to_string())?;
@@ -286,7 +316,7 @@ fn measure_blocks(s: &Setup, centres: &[[u32; 2]], seed: u64) -> Result<Measured
 }
 
 /// RMS ray error from `o` over the judged pixels (module doc).
-fn ray_rms_rad(s: &Setup, fit: &SphereRayFit) -> Result<(f64, usize), String> {
+fn ray_rms_rad(s: &SphereRig, truth: &ScreenGeometry, fit: &SphereRayFit) -> Result<(f64, usize), String> {
     let fp = s.rig.footprints();
     let [x0, y0, x1, y1] = fit.extent_px;
     let (mut sum2, mut n) = (0.0, 0usize);
@@ -296,7 +326,7 @@ fn ray_rms_rad(s: &Setup, fit: &SphereRayFit) -> Result<(f64, usize), String> {
                 continue;
             }
             let p = Point2::new(f64::from(x), f64::from(y));
-            let t = s.truth.screen_point_m(p).ok_or_else(|| format!("the truth has no point for ({x}, {y})"))?;
+            let t = truth.screen_point_m(p).ok_or_else(|| format!("the truth has no point for ({x}, {y})"))?;
             let e = fit.geometry.screen_point_m(p).ok_or_else(|| format!("the fit has no point for ({x}, {y})"))?;
             let a = (e - s.o).angle(&(t - s.o));
             (sum2, n) = (sum2 + a * a, n + 1);
@@ -308,8 +338,60 @@ fn ray_rms_rad(s: &Setup, fit: &SphereRayFit) -> Result<(f64, usize), String> {
     Ok(((sum2 / n as f64).sqrt(), n))
 }
 
-fn intrinsics(s: &Setup) -> CameraIntrinsics {
-    s.camera.intrinsics()
+/// What the calibration camera saw of the sphere and the fits — nothing of the twin's
+/// truth. Shared by the bench (`sphere_check`) and the wizard.
+pub struct SphereMeasurement {
+    /// The decoded blocks' centroids, named by their projector pixel.
+    pub blocks: Vec<BlockObservation>,
+    /// The grid's blocks (`GRID` × `GRID`).
+    pub blocks_shown: usize,
+    pub blobs_all_lit: usize,
+    pub blocks_decoded: usize,
+    /// Frames shown: one with every block lit, then one per code bit.
+    pub frames: usize,
+    /// The outline image (counts above the pedestal).
+    pub limb: MonoImage,
+    pub limb_fit: SphereLimbFit,
+    pub fit: SphereRayFit,
+    pub render_secs: f64,
+}
+
+/// The ray fit's input from `blocks` with a sphere centre, radius and screen plane.
+pub fn ray_input(s: &SphereRig, blocks: &[BlockObservation], centre: Point3<f64>, radius_m: f64, world_from_plane: Isometry3<f64>) -> SphereRayInput {
+    let [pw, ph] = s.projector_px();
+    SphereRayInput {
+        intrinsics: s.intrinsics(),
+        sphere_centre_world_m: centre,
+        sphere_radius_m: radius_m,
+        world_from_plane,
+        blocks: blocks.to_vec(),
+        projector_width_px: pw,
+        projector_height_px: ph,
+        config: SphereRayConfig::default(),
+    }
+}
+
+/// The block frames and the outline image of `s`'s sphere (module doc), the sphere's
+/// centre from its outline with `radius_m` known, and the blocks' rays reflected onto
+/// the screen plane `world_from_plane` (z its normal): the dense map. Noise from
+/// `seed`; the results do not depend on `threads`.
+pub fn measure_sphere(s: &SphereRig, world_from_plane: &Isometry3<f64>, radius_m: f64, seed: u64, threads: usize) -> Result<SphereMeasurement, String> {
+    let centres = grid_blocks(&s.rig)?;
+    let m = measure_blocks(s, &centres, seed, threads)?;
+    let limb = limb_image(s, splitmix64(seed ^ 0x11B), threads)?;
+    let limb_fit = fit_sphere_limb(&limb, &s.intrinsics(), radius_m, &LimbConfig::default()).map_err(|e| e.to_string())?;
+    let fit = calibrate_sphere_rays(&ray_input(s, &m.blocks, limb_fit.centre_world_m, radius_m, *world_from_plane)).map_err(|e| e.to_string())?;
+    Ok(SphereMeasurement {
+        blocks: m.blocks,
+        blocks_shown: centres.len(),
+        blobs_all_lit: m.blobs_all_lit,
+        blocks_decoded: m.blocks_decoded,
+        frames: block_frame_bits(centres.len()) + 1,
+        limb,
+        limb_fit,
+        fit,
+        render_secs: m.render_secs,
+    })
 }
 
 pub struct SphereCheck {
@@ -334,32 +416,24 @@ pub struct SphereCheck {
 pub fn sphere_check(seed: u64) -> Result<SphereCheck, String> {
     let started = Instant::now();
     let s = setup()?;
-    let centres = grid_blocks(&s.rig)?;
-    let m = measure_blocks(&s, &centres, seed)?;
-    let truth_plane = s.truth.planes.first().ok_or("the truth has no plane")?.world_from_plane.to_isometry();
+    let truth = s.rig.true_calibration(&TruthOptions { counts_per_sec_per_radiance_rel: 1.0, ..Default::default() }).map_err(|e| e.to_string())?;
+    let truth = truth.screen.ok_or("the twin's truth has no screen")?;
+    let truth_plane = truth.planes.first().ok_or("the truth has no plane")?.world_from_plane.to_isometry();
     let sphere = s.rig.world().mirror_sphere.clone().ok_or("no sphere")?;
-    let k = intrinsics(&s);
-    let input = |centre: Point3<f64>, radius: f64, plane: Isometry3<f64>| SphereRayInput {
-        intrinsics: k.clone(),
-        sphere_centre_world_m: centre,
-        sphere_radius_m: radius,
-        world_from_plane: plane,
-        blocks: m.blocks.clone(),
-        projector_width_px: s.truth.projector_width_px,
-        projector_height_px: s.truth.projector_height_px,
-        config: SphereRayConfig::default(),
-    };
-    let given = calibrate_sphere_rays(&input(Point3::from(sphere.centre_m), sphere.radius_m, truth_plane)).map_err(|e| e.to_string())?;
-    let (given_rms_rad, judged_pixels) = ray_rms_rad(&s, &given)?;
-    let limb = limb_image(&s, splitmix64(seed ^ 0x11B))?;
+    let k = s.intrinsics();
+    // End to end: the centre from the limb fit, the plane as the planar calibration would give it.
     let planar_plane = truth_plane * Isometry3::from_parts(Vector3::new(0.0, 0.0, PLANE_SHIFT_M).into(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PLANE_TURN_RAD));
-    let end_to_end = |radius: f64| -> Result<(f64, vilcap_calibrate::SphereLimbFit, SphereRayFit), String> {
-        let lf = fit_sphere_limb(&limb, &k, radius, &LimbConfig::default()).map_err(|e| e.to_string())?;
-        let fit = calibrate_sphere_rays(&input(lf.centre_world_m, radius, planar_plane)).map_err(|e| e.to_string())?;
-        Ok((ray_rms_rad(&s, &fit)?.0, lf, fit))
+    let m = measure_sphere(&s, &planar_plane, sphere.radius_m, seed, threads())?;
+    let given = calibrate_sphere_rays(&ray_input(&s, &m.blocks, Point3::from(sphere.centre_m), sphere.radius_m, truth_plane)).map_err(|e| e.to_string())?;
+    let (given_rms_rad, judged_pixels) = ray_rms_rad(&s, &truth, &given)?;
+    let (lf, fit) = (&m.limb_fit, &m.fit);
+    let end_to_end_rms_rad = ray_rms_rad(&s, &truth, fit)?.0;
+    let end_to_end = |radius: f64| -> Result<f64, String> {
+        let lf = fit_sphere_limb(&m.limb, &k, radius, &LimbConfig::default()).map_err(|e| e.to_string())?;
+        let fit = calibrate_sphere_rays(&ray_input(&s, &m.blocks, lf.centre_world_m, radius, planar_plane)).map_err(|e| e.to_string())?;
+        Ok(ray_rms_rad(&s, &truth, &fit)?.0)
     };
-    let (end_to_end_rms_rad, lf, fit) = end_to_end(sphere.radius_m)?;
-    let radius_table_rms_rad = RADIUS_ERRORS_REL.iter().map(|e| Ok((*e, end_to_end(sphere.radius_m * (1.0 + e))?.0))).collect::<Result<Vec<_>, String>>()?;
+    let radius_table_rms_rad = RADIUS_ERRORS_REL.iter().map(|e| Ok((*e, end_to_end(sphere.radius_m * (1.0 + e))?))).collect::<Result<Vec<_>, String>>()?;
     Ok(SphereCheck {
         given_rms_rad,
         end_to_end_rms_rad,

@@ -13,10 +13,13 @@
 //! `splitmix64` of the seed, the view and the attempt, so the views are the seed's alone.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use vilcap_apriltag::twin_board::TwinBoardCamera;
-use vilcap_apriltag::{frame_to_gray, tag_observations, Board, CornerRefinement, Detector, DetectorConfig, TagObservation};
+use vilcap_api::{ClockTime, Frame};
+use vilcap_apriltag::twin_board::{board_texture, TwinBoardCamera};
+use vilcap_apriltag::{frame_to_gray, tag_observations, Board, CornerRefinement, Detector, DetectorConfig, GrayImage, TagObservation};
 use vilcap_scene::calibration::CameraIntrinsics;
 use vilcap_twin::hash::{splitmix64, unit_from_hash};
+use vilcap_twin::sensor::{FrameStamp, SensorModel};
+use vilcap_twin::target::{render_target, LensMap, TargetRenderOptions, TargetShot, TargetTexture};
 
 pub const DISTANCE_M: [f64; 2] = [0.3, 0.7];
 pub const TILT_MAX_DEG: f64 = 45.0;
@@ -54,26 +57,101 @@ pub fn view_pose(board: &Board, truth: &CameraIntrinsics, seed: u64, k: usize) -
     })
 }
 
+/// A camera to show the board to, other than the board-pose figures' one: its true model
+/// (the lens the images are rendered through), its sensor and optics, and the shot. The
+/// calibration wizard builds one from a rig file's camera and its `[world]` optics.
+#[derive(Debug, Clone)]
+pub struct BoardCameraModel {
+    pub intrinsics: CameraIntrinsics,
+    pub sensor: SensorModel,
+    pub psf_sigma_px: f64,
+    pub vignetting_at_corner: f64,
+    pub exposure_secs: f64,
+    /// Photons per second on a photosite at the image centre that sees reflectance 1.
+    pub white_photons_per_sec: f64,
+}
+
+/// A [`BoardCameraModel`] ready to render: its lens solved, the board's print as a texture.
+struct ModelCamera {
+    intrinsics: CameraIntrinsics,
+    lens: LensMap,
+    texture: TargetTexture,
+    render: TargetRenderOptions,
+    shot: TargetShot,
+}
+
+/// The camera the views are rendered through.
+enum ViewCamera {
+    /// The board-pose figures' camera (`vilcap bench calibration`).
+    Bench(Box<TwinBoardCamera>),
+    Model(Box<ModelCamera>),
+}
+
+impl ViewCamera {
+    fn intrinsics(&self) -> &CameraIntrinsics {
+        match self {
+            ViewCamera::Bench(c) => &c.intrinsics,
+            ViewCamera::Model(c) => &c.intrinsics,
+        }
+    }
+
+    fn frame(&self, pose: &Isometry3<f64>, seed: u64, sequence_number: u64) -> Result<Frame, String> {
+        match self {
+            ViewCamera::Bench(c) => c.frame(pose, seed, sequence_number).map_err(|e| e.to_string()),
+            ViewCamera::Model(c) => {
+                let reflectance = render_target(&c.intrinsics, &c.lens, pose, &c.texture, &c.render).map_err(|e| e.to_string())?;
+                let stamp = FrameStamp { camera: "board-views".into(), sequence_number, exposure_start: ClockTime::ZERO, received: ClockTime::ZERO, device_timestamp_secs: None };
+                TargetShot { seed, ..c.shot.clone() }.frame(&reflectance, stamp).map_err(|e| e.to_string())
+            }
+        }
+    }
+}
+
 /// The twin's camera before the board, and a detector as the tracker sets it up.
 pub struct CalibrationScene {
     pub board: Board,
-    camera: TwinBoardCamera,
+    camera: ViewCamera,
     detector: Detector,
     seed: u64,
 }
 
+fn detector(threads: usize) -> Result<Detector, String> {
+    let config = DetectorConfig { quad_decimate: 1.0, refine_edges: true, nthreads: threads.clamp(1, 256) as u32, ..DetectorConfig::default() };
+    Detector::new(&config).map_err(|e| e.to_string())
+}
+
 impl CalibrationScene {
+    /// The board-pose figures' camera (`vilcap_apriltag::twin_board`).
     pub fn new(seed: u64, threads: usize) -> Result<CalibrationScene, String> {
         let board = board();
         let camera = TwinBoardCamera::new(&board, threads).map_err(|e| e.to_string())?;
-        let config = DetectorConfig { quad_decimate: 1.0, refine_edges: true, nthreads: threads.clamp(1, 256) as u32, ..DetectorConfig::default() };
-        let detector = Detector::new(&config).map_err(|e| e.to_string())?;
-        Ok(CalibrationScene { board, camera, detector, seed })
+        Ok(CalibrationScene { board, camera: ViewCamera::Bench(Box::new(camera)), detector: detector(threads)?, seed })
+    }
+
+    /// Another camera (`model`), the same board and views.
+    pub fn with_camera(model: &BoardCameraModel, seed: u64, threads: usize) -> Result<CalibrationScene, String> {
+        let board = board();
+        let lens = LensMap::new(&model.intrinsics).map_err(|e| e.to_string())?;
+        let camera = ModelCamera {
+            intrinsics: model.intrinsics.clone(),
+            lens,
+            texture: board_texture(&board).map_err(|e| e.to_string())?,
+            render: TargetRenderOptions { psf_sigma_px: model.psf_sigma_px, threads },
+            shot: TargetShot {
+                sensor: model.sensor.clone(),
+                exposure_secs: model.exposure_secs,
+                white_photons_per_sec: model.white_photons_per_sec,
+                vignetting_at_corner: model.vignetting_at_corner,
+                seed: 0,
+                threads,
+            },
+        };
+        Ok(CalibrationScene { board, camera: ViewCamera::Model(Box::new(camera)), detector: detector(threads)?, seed })
     }
 
     /// The true model the images are rendered through.
     pub fn truth(&self) -> &CameraIntrinsics {
-        &self.camera.intrinsics
+        self.camera.intrinsics()
     }
 
     pub fn pose(&self, k: usize) -> Result<Isometry3<f64>, String> {
@@ -82,12 +160,18 @@ impl CalibrationScene {
 
     /// View `k` rendered (its own noise), detected, and as corners in OpenCV's convention.
     pub fn observe(&mut self, k: usize) -> Result<Vec<TagObservation>, String> {
+        Ok(self.observe_with_image(k)?.0)
+    }
+
+    /// [`observe`](Self::observe), with the grey image the detector read.
+    pub fn observe_with_image(&mut self, k: usize) -> Result<(Vec<TagObservation>, GrayImage), String> {
         let pose = self.pose(k)?;
-        let frame = self.camera.frame(&pose, splitmix64(self.seed.wrapping_add(k as u64)), k as u64).map_err(|e| e.to_string())?;
+        let frame = self.camera.frame(&pose, splitmix64(self.seed.wrapping_add(k as u64)), k as u64)?;
         let gray = frame_to_gray(&frame).map_err(|e| e.to_string())?;
         let detections = self.detector.detect(&gray).map_err(|e| e.to_string())?;
         let cells_per_side = self.board.tag_size_m / self.board.cell_size_m().map_err(|e| e.to_string())?;
-        tag_observations(&detections, &gray, &CornerRefinement::default(), cells_per_side).map_err(|e| e.to_string())
+        let obs = tag_observations(&detections, &gray, &CornerRefinement::default(), cells_per_side).map_err(|e| e.to_string())?;
+        Ok((obs, gray))
     }
 }
 

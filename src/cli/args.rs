@@ -67,6 +67,31 @@ pub enum Command {
     /// Open the SLF viewer on a run (or its `slf/`): live while a capture writes it; or,
     /// with --screenshot, draw one frame offscreen to a PNG.
     View(ViewArgs),
+    /// The calibration wizard: each step explained, measured, previewed and checked, with
+    /// a redo offered; then one calibration saved in the rig's folder and the rig file
+    /// pointed at it. Interactive on a terminal, or --non-interactive from a steps file.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The rig: a name under the calibration root (`<root>/<rig>/rig.toml`) or a rig file.
+    #[arg(default_value = "twin")]
+    pub rig: String,
+    /// A steps file: which steps, their parameters, the noise seed, attempts (TOML; see
+    /// docs/calibration-wizard.md). Every step with its defaults otherwise.
+    #[arg(long, value_name = "FILE")]
+    pub steps: Option<PathBuf>,
+    /// Ask nothing: accept each step whose checks pass, redo one that fails (up to the
+    /// steps file's max_attempts), then save. Needs no terminal.
+    #[arg(long)]
+    pub non_interactive: bool,
+    /// The camera the camera steps calibrate (the steps file's, else the rig's first).
+    #[arg(long)]
+    pub camera: Option<String>,
+    /// Where previews and printable targets go (default: `wizard/` in the rig's folder).
+    #[arg(long, value_name = "DIR")]
+    pub work_dir: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -14,12 +14,26 @@ pub fn load_plan(sequence: Option<&Path>, global: &Global, dry_run: bool) -> Res
     };
     let opts = CompileOptions { dry_run, calibration_root: global.calibration_root.clone() };
     let rig = resolve_rig(&seq, &opts)?;
+    check_calibration_content(&rig)?;
     let plan = compile(&seq, &rig, &opts)?;
     let free = free_space(&global.runs_root).map_err(|e| {
         InputError::new(InputErrorKind::Io, global.runs_root.display().to_string(), format!("cannot read free space: {e}"))
     })?;
     check_disk(&plan, &global.runs_root, free)?;
     Ok((plan, rig))
+}
+
+/// The hash says the calibration is the one the rig names; this says it is one the rig
+/// can use: it loads (sidecars and their hashes), validates, and fits the rig (its name,
+/// cameras, image sizes, the projector's resolution).
+pub fn check_calibration_content(rig: &LoadedRig) -> Result<()> {
+    use vilcap_scene::calibration::CalibrationError;
+    match rig.load_calibration() {
+        Ok(_) => Ok(()),
+        // As an input error, so it exits as bad input.
+        Err(CalibrationError::Input(e)) => Err(e.into()),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// A dry run on the twin renders the rig's `[world]`: a world the renderer cannot

@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod bench_cmd;
+pub mod calibrate_cmd;
 pub mod control_cmd;
 pub mod devices_cmd;
 pub mod exit;

@@ -2,6 +2,7 @@
 
 mod support;
 
+mod calibrate;
 mod control;
 mod crash;
 mod errors;

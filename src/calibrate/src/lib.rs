@@ -13,6 +13,9 @@
 //! - [`photon_transfer`]: conversion gain K (electrons per count) and read noise from
 //!   pairs of flat fields (EMVA 1288's photon-transfer method), [`pair_stats`] reducing
 //!   each pair.
+//! - [`fit_camera_response`]: the camera response `f` from an exposure sweep of a steady
+//!   scene (`Identity` when the means lie on a line, a table otherwise), clipped frames
+//!   left out ([`response_sample`] reducing each frame).
 //! - [`fit_dark`]: bias and dark current from capped frames at several exposures
 //!   ([`dark_level`] reducing each), the measured means kept.
 //! - [`fit_projector_colour`]: the projector's per-primary response `g` (a monotone
@@ -55,6 +58,7 @@ mod kinematics;
 mod photon;
 mod projection;
 mod registration;
+mod response;
 mod undistort_image;
 mod screen;
 mod sphere;
@@ -74,6 +78,7 @@ pub use kinematics::{
 };
 pub use photon::{pair_stats, photon_transfer, PairStats, PhotonTransferConfig, PhotonTransferFit, MIN_LINEAR_LEVELS};
 pub use undistort_image::{undistort_image, undistort_map, UndistortMap, UndistortedImage};
+pub use response::{fit_camera_response, response_sample, ResponseFit, ResponseSample, MIN_RESPONSE_SAMPLES, RESPONSE_FLOOR_COUNTS};
 pub use registration::{register_marked_points, register_scan, RegistrationFit, ScanConfig, MIN_MARKED_POINTS};
 pub use projection::{projection_error, projection_error_up_to_rotation, ProjectionError};
 pub use sphere::{

@@ -108,6 +108,11 @@ impl Default for ScanConfig {
 
 /// A repeating step below this (metres, plus a tenth of the turn in radians) ends ICP.
 const STALL_M: f64 = 2e-5;
+/// Poses kept to find a cycle: nearest-vertex matching can also settle into a loop of a
+/// few poses (sets of matches taking turns), which no single step's size shows.
+const CYCLE_HISTORY: usize = 8;
+const CYCLE_RETURN_M: f64 = 1e-9;
+const CYCLE_STEP_MAX_M: f64 = 1e-3;
 
 /// The mesh's vertices and normals, hashed into cells for nearest-vertex queries.
 struct VertexGrid {
@@ -169,6 +174,7 @@ pub fn register_scan(
     let grid = VertexGrid::new(mesh_vertices, config.gate_m);
     let mut board_from_mesh = *start;
     let mut previous_moved = f64::INFINITY;
+    let mut history: std::collections::VecDeque<Isometry3<f64>> = std::collections::VecDeque::with_capacity(CYCLE_HISTORY);
     for round in 1..=config.max_rounds {
         let mesh_from_board = board_from_mesh.inverse();
         // Point to plane, linearised about the current transform: a small turn ω and
@@ -200,7 +206,18 @@ pub fn register_scan(
         // shrinking (a vertex's neighbours trade places): a stall of micrometres is done.
         let stalled = (moved - previous_moved).abs() <= 1e-6 * previous_moved && moved < STALL_M;
         previous_moved = moved;
-        if moved < config.converged_m || stalled {
+        // Back at a pose of two or more rounds ago (to a nanometre), with steps under a
+        // millimetre: a loop of matchings, repeating for ever; as settled as ICP gets.
+        let distance = |a: &Isometry3<f64>, b: &Isometry3<f64>| {
+            let d = a.inverse() * b;
+            d.translation.vector.norm() + d.rotation.angle() * 0.1
+        };
+        let cycled = moved < CYCLE_STEP_MAX_M && history.iter().rev().skip(1).any(|p| distance(p, &board_from_mesh) < CYCLE_RETURN_M);
+        if history.len() == CYCLE_HISTORY {
+            history.pop_front();
+        }
+        history.push_back(board_from_mesh);
+        if moved < config.converged_m || stalled || cycled {
             let mesh_from_board = board_from_mesh.inverse();
             let residuals_m: Vec<f64> = scan_board
                 .iter()

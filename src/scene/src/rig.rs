@@ -357,6 +357,20 @@ impl LoadedRig {
         Ok(())
     }
 
+    /// The calibration this rig names, loaded (sidecars and their hashes checked) and
+    /// checked against the rig (its name, cameras, image sizes, the projector's
+    /// resolution). `None` for a rig embedded in the binary, whose calibration is
+    /// compiled in with it (its hash checked when it was loaded).
+    pub fn load_calibration(&self) -> Result<Option<crate::calibration::CalibrationSet>, crate::calibration::CalibrationError> {
+        let Some(path) = self.calibration_path() else { return Ok(None) };
+        let set = crate::calibration::CalibrationSet::load(&path)?;
+        if let Err(fault) = set.check_matches_rig(&self.rig) {
+            let text = std::fs::read_to_string(&path).ok();
+            return Err(fault.into_input_error(&path.display().to_string(), text.as_deref()).into());
+        }
+        Ok(Some(set))
+    }
+
     pub fn calibration_sha256(&self) -> ContentHash {
         ContentHash(self.rig.calibration_sha256.clone())
     }

@@ -29,6 +29,7 @@ mod provenance;
 mod regions;
 mod registration;
 mod response;
+mod rig_match;
 mod screen;
 mod set;
 mod sidecar;

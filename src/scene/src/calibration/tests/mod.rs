@@ -6,3 +6,4 @@ mod projector;
 mod roundtrip;
 mod sidecars;
 mod camera;
+mod rig_match;

@@ -1,0 +1,167 @@
+//! One calibration step of the wizard: its name, what the person is told to do, what
+//! it measures, the checks it is judged by on the spot, and the tables it fills.
+//!
+//! A step runs against a [`StepContext`] (the rig, the camera, the attempt number that
+//! reseeds the twin's noise on a redo, the step's parameters from the steps file, and the
+//! calibration built so far) and returns a [`StepOutcome`]. Nothing is written to the
+//! set until the person (or the steps file) accepts the outcome.
+
+use crate::bench::figure::Figure;
+use std::collections::BTreeMap;
+use vilcap_scene::calibration::{CalibrationSet, CameraCalibration};
+use vilcap_scene::LoadedRig;
+
+/// The steps in the order the wizard takes them (seed §5.2: the camera first, then the
+/// screen's geometry and the sphere, the screen's flat field from the sphere, the
+/// projector's colour (which divides by that flat field), the unit, then the object).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum StepId {
+    Intrinsics,
+    PhotonTransfer,
+    CameraResponse,
+    Dark,
+    CameraFlatField,
+    PlanarScreen,
+    Sphere,
+    ScreenFlatField,
+    ProjectorColour,
+    Kinematics,
+    Registration,
+}
+
+pub const ALL_STEPS: [StepId; 11] = [
+    StepId::Intrinsics,
+    StepId::PhotonTransfer,
+    StepId::CameraResponse,
+    StepId::Dark,
+    StepId::CameraFlatField,
+    StepId::PlanarScreen,
+    StepId::Sphere,
+    StepId::ScreenFlatField,
+    StepId::ProjectorColour,
+    StepId::Kinematics,
+    StepId::Registration,
+];
+
+impl StepId {
+    /// The name in steps files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepId::Intrinsics => "intrinsics",
+            StepId::CameraResponse => "camera-response",
+            StepId::PhotonTransfer => "photon-transfer",
+            StepId::Dark => "dark",
+            StepId::CameraFlatField => "camera-flat-field",
+            StepId::ProjectorColour => "projector-colour",
+            StepId::PlanarScreen => "planar-screen",
+            StepId::Sphere => "sphere",
+            StepId::ScreenFlatField => "screen-flat-field",
+            StepId::Kinematics => "kinematics",
+            StepId::Registration => "registration",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<StepId> {
+        ALL_STEPS.into_iter().find(|s| s.name() == name)
+    }
+
+    /// What the person places where before the step runs.
+    pub fn instructions(self) -> &'static str {
+        match self {
+            StepId::Intrinsics => "Hold the printed 6 x 5 AprilTag board (tag36h11, 40 mm tags; `targets/board-6x5.svg`, written by the wizard) before the camera at 0.3-0.7 m. Move it through every part of the image, tilted up to 45 degrees, one view per capture.",
+            StepId::CameraResponse => "Put the grey card before the lens, evenly lit by a steady lamp; the wizard sweeps the exposure from 1 ms until the card clips.",
+            StepId::PhotonTransfer => "Put the diffuser on the lens and light it evenly with the projector; the wizard steps the light from dark to past saturation.",
+            StepId::Dark => "Cap the lens. The wizard takes dark frames from 1 ms to 2 s.",
+            StepId::CameraFlatField => "Put the white flat-field target before the lens, evenly lit, then cap the lens when asked.",
+            StepId::ProjectorColour => "Aim the camera at the screen's centre. The projector shows uniform patches of every primary and mixture; keep the room dark.",
+            StepId::PlanarScreen => "Lay the tracking board on the pan/tilt unit and tape a printed tag sheet (`targets/sheet.svg`) on each screen plane; the projector shows its own tags.",
+            StepId::Sphere => "Put the mirrored sphere on the board at the object's place; the projector shows blocks of a 9 x 9 grid, coded over frames.",
+            StepId::ScreenFlatField => "Leave the mirrored sphere where it is; the projector shows blocks of white one group at a time, and the camera reads each block's reflection.",
+            StepId::Kinematics => "Put the tracking board on the pan/tilt unit; the wizard moves the unit through its range and tracks the board at each pose.",
+            StepId::Registration => "Put the object on the board and scan it with the board in view (or mark at least four points on both).",
+        }
+    }
+}
+
+/// Everything a step needs to run.
+pub struct StepContext<'a> {
+    pub rig: &'a LoadedRig,
+    /// The camera the step calibrates (the rig's first by default).
+    pub camera: &'a str,
+    /// 0 for the first try; a redo counts up, so the twin draws new noise.
+    pub attempt: u32,
+    /// The run's seed (the steps file's `seed`), mixed with the step and the attempt.
+    pub seed: u64,
+    /// The step's table from the steps file (`[steps.intrinsics]` …); empty by default.
+    pub params: &'a toml::Table,
+    /// The calibration accepted so far (a step may build on an earlier one).
+    pub so_far: &'a CalibrationSet,
+    pub threads: usize,
+}
+
+impl StepContext<'_> {
+    /// A seed for this step and attempt.
+    pub fn step_seed(&self, step: StepId) -> u64 {
+        vilcap_twin::hash::splitmix64(self.seed ^ ((step as u64) << 32) ^ u64::from(self.attempt))
+    }
+
+    /// An integer parameter of the step, or its default; a wrong type or a value below
+    /// `min` is an error naming the key.
+    pub fn param_usize(&self, key: &str, default: usize, min: usize) -> Result<usize, String> {
+        match self.params.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Integer(v)) if *v >= min as i64 => Ok(*v as usize),
+            Some(toml::Value::Integer(v)) => Err(format!("`{key}` = {v}: at least {min}")),
+            Some(other) => Err(format!("`{key}` must be an integer, not {}", other.type_str())),
+        }
+    }
+}
+
+/// A grey picture of what the camera saw, for the wizard's preview (values 0–1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preview {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub grey: Vec<f32>,
+    pub caption: String,
+}
+
+/// The tables a step's result fills, applied to the set when it is accepted.
+pub type Apply = Box<dyn Fn(&mut CalibrationSet) + Send + Sync>;
+
+/// What a step measured and fitted, not yet in the calibration.
+pub struct StepOutcome {
+    /// Judged on the spot: residuals, coverage, outliers (`Bound::AtMost`/`AtLeast`),
+    /// beside reported ones. Any failing check offers a redo.
+    pub checks: Vec<Figure>,
+    /// What goes into the provenance's residuals (names end in a unit of
+    /// `vilcap_scene::calibration::RESIDUAL_UNITS`).
+    pub residuals: BTreeMap<String, f64>,
+    /// What the step took in, for the provenance (e.g. `intrinsics: 30 board views`).
+    pub inputs: Vec<String>,
+    /// Outliers or warnings worth a line each (e.g. a view far off the others).
+    pub notes: Vec<String>,
+    pub preview: Option<Preview>,
+    pub apply: Apply,
+}
+
+impl StepOutcome {
+    pub fn passes(&self) -> bool {
+        self.checks.iter().all(Figure::passes)
+    }
+}
+
+/// The camera's entry in the set, added if it is not there yet.
+pub fn camera_entry<'s>(set: &'s mut CalibrationSet, name: &str) -> &'s mut CameraCalibration {
+    if let Some(i) = set.cameras.iter().position(|c| c.name == name) {
+        return &mut set.cameras[i];
+    }
+    set.cameras.push(CameraCalibration::named(name));
+    set.cameras.last_mut().expect("just pushed")
+}
+
+/// The boards the steps ask a person to print: the intrinsics board and the planar
+/// screen's sheet (the bench's own boards, so the twin and the print agree).
+pub fn printed_boards() -> Vec<(&'static str, vilcap_apriltag::Board)> {
+    vec![("board-6x5", crate::bench::calibration_views::board()), ("sheet", crate::bench::calibration_screen::sheet_board())]
+}
