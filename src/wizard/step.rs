@@ -65,6 +65,24 @@ impl StepId {
         ALL_STEPS.into_iter().find(|s| s.name() == name)
     }
 
+    /// The parameters a steps file may give the step (`[params.<step>]`), each a
+    /// non-negative integer; any other key is refused when the file is read.
+    pub fn param_keys(self) -> &'static [&'static str] {
+        match self {
+            StepId::Intrinsics => &["views"],
+            StepId::PhotonTransfer => &["levels"],
+            StepId::CameraResponse => &["frames_per_exposure"],
+            StepId::Dark => &["frames_per_exposure"],
+            StepId::CameraFlatField => &["lit_frames", "capped_frames"],
+            StepId::PlanarScreen => &[],
+            StepId::Sphere => &[],
+            StepId::ScreenFlatField => &[],
+            StepId::ProjectorColour => &["frames_per_patch", "black_frames", "ramp_stride"],
+            StepId::Kinematics => &["poses"],
+            StepId::Registration => &["board_points", "marked_points"],
+        }
+    }
+
     /// What the person places where before the step runs.
     pub fn instructions(self) -> &'static str {
         match self {

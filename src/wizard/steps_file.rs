@@ -107,6 +107,17 @@ impl StepsFile {
             if !steps.contains(&id) {
                 return Err(header(InputErrorKind::Contradiction, format!("parameters for `{name}`, which `steps` does not list")));
             }
+            let table_name = format!("params.{name}");
+            for (key, value) in &table {
+                let keys = id.param_keys();
+                if !keys.contains(&key.as_str()) {
+                    let takes = if keys.is_empty() { "the step takes no parameters".to_string() } else { format!("it takes {}", keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")) };
+                    return Err(fault(InputErrorKind::UnknownKey, &table_name, key, format!("`{key}` is not a parameter of `{name}` ({takes})")));
+                }
+                if !value.as_integer().is_some_and(|v| v >= 0) {
+                    return Err(fault(InputErrorKind::InvalidValue, &table_name, key, format!("`{key}` must be a non-negative integer, not {value}")));
+                }
+            }
             params.insert(id, table);
         }
         let max_attempts = raw.max_attempts.unwrap_or(DEFAULT_MAX_ATTEMPTS);
@@ -157,6 +168,16 @@ mod tests {
             assert_eq!(e.field.as_deref(), Some(field), "{shown}");
             assert_eq!(e.location.map(|l| l.line), Some(line), "{shown}");
             assert!(shown.contains(reason) && shown.contains("s.toml"), "{shown}");
+        }
+        for (text, field, reason) in [
+            ("format_version = 1\n[params.intrinsics]\nveiws = 3\n", "params.intrinsics.veiws", "it takes `views`"),
+            ("format_version = 1\n[params.sphere]\nblocks = 3\n", "params.sphere.blocks", "takes no parameters"),
+            ("format_version = 1\n[params.intrinsics]\nviews = -3\n", "params.intrinsics.views", "non-negative integer"),
+            ("format_version = 1\n[params.intrinsics]\nviews = \"many\"\n", "params.intrinsics.views", "non-negative integer"),
+        ] {
+            let e = StepsFile::parse(text, "s.toml").unwrap_err();
+            assert_eq!((e.field.as_deref(), e.location.map(|l| l.line)), (Some(field), Some(3)), "{e}");
+            assert!(e.to_string().contains(reason), "{e}");
         }
         let e = StepsFile::parse("format_version = 1\nsead = 3\n", "s.toml").unwrap_err();
         assert!(e.to_string().contains("sead"), "{e}");

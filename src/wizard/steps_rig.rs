@@ -99,7 +99,7 @@ fn plural(n: usize, one: &str, many: &str) -> String {
 
 pub fn planar_screen(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::PlanarScreen;
-    known_params(ctx, step, &[])?;
+    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
     let (world, world_from_board, tracking, _) = screen_setup(ctx.rig).map_err(err)?;
     let rig = PreparedRig::new(world).map_err(|e| err(e.to_string()))?;
@@ -148,7 +148,7 @@ pub fn planar_screen(ctx: &StepContext) -> Result<StepOutcome, String> {
 
 pub fn sphere(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::Sphere;
-    known_params(ctx, step, &[])?;
+    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
     let world = world_of(ctx, step)?;
     let rig_world = crate::twin_world::rig_world(&ctx.rig.rig, world, 1).map_err(|e| err(e.to_string()))?;
@@ -238,7 +238,7 @@ pub fn kinematics_grid(poses: usize) -> [usize; 2] {
 
 pub fn kinematics(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::Kinematics;
-    known_params(ctx, step, &["poses"])?;
+    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
     let poses = ctx.param_usize("poses", KINEMATICS_DEFAULT_POSES, MIN_KINEMATICS_POSES).map_err(err)?;
     let [pan_steps, tilt_steps] = kinematics_grid(poses);
@@ -285,7 +285,7 @@ pub fn kinematics(ctx: &StepContext) -> Result<StepOutcome, String> {
 
 pub fn registration(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::Registration;
-    known_params(ctx, step, &["board_points", "marked_points"])?;
+    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
     let board_points = ctx.param_usize("board_points", crate::bench::calibration_registration::BOARD_POINTS, 0).map_err(err)?;
     let marked_points = ctx.param_usize("marked_points", 0, 0).map_err(err)?;
