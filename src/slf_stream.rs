@@ -12,6 +12,11 @@
 //! channels. A resumed run first takes in the poses its journal committed, from their
 //! pose result files, in the order they were committed, so its SLF is the one an
 //! uninterrupted run would have built.
+//!
+//! Each snapshot carries ψ per vertex (the file's quality atlas): the quality of the
+//! summed SLF, each part of ψ the worst over the camera positions that took images
+//! (`vilcap_slf::surface::file_quality`), from the same trackers that score an adaptive
+//! segment's candidates.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -21,9 +26,9 @@ use vilcap_api::PanTiltPosition;
 use vilcap_scene::calibration::PanTiltKinematics;
 use vilcap_scene::rig::RigFile;
 use vilcap_scene::world::World;
-use vilcap_slf::format::write_snapshot;
+use vilcap_slf::format::write_snapshot_with_quality;
 use vilcap_slf::sampling::{HdrImage, Intrinsics, PinholeCamera, RigidTransform, Sampler, SamplingConfig};
-use vilcap_slf::surface::{PointModelConfig, PositionedField, QualityConfig, QualityTracker, SurfaceGeometry, SurfaceLightField, WlsField};
+use vilcap_slf::surface::{file_quality, PointModelConfig, PositionedField, QualityConfig, QualityTracker, SurfaceGeometry, SurfaceLightField, WlsField};
 use vilcap_slf::wls::{centres, Basis, Layout, PointFitConfig};
 
 use crate::engine::{CommittedPose, PoseSink};
@@ -188,7 +193,9 @@ impl SlfStream {
 
     fn write(&mut self) -> Result<(), String> {
         let Some(snapshot) = self.field.snapshot().map_err(|e| e.to_string())? else { return Ok(()) };
-        write_snapshot(&self.folder, &snapshot).map_err(|e| e.to_string())?;
+        // One tracker per camera position with a part (the map is ordered by name).
+        let quality = file_quality(self.quality.values());
+        write_snapshot_with_quality(&self.folder, &snapshot, quality.as_ref()).map_err(|e| e.to_string())?;
         Ok(())
     }
 }

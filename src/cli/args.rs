@@ -111,7 +111,7 @@ pub struct ViewArgs {
     /// camera maps to mid-grey (`vilcap render`'s rule).
     #[arg(long)]
     pub exposure: Option<f64>,
-    /// Start with the sampling-density overlay on (a proxy for ψ_h; `p` toggles it).
+    /// Start with the overlay on: ψ from the file, or the sampling density where it holds none (`p` toggles it).
     #[arg(long)]
     pub overlay: bool,
     /// Draw one frame offscreen through the viewer's pipeline into this PNG and exit,

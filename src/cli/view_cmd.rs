@@ -1,6 +1,8 @@
-//! `vilcap view RUN [--view AZ,EL] [--size WxH] [--screenshot FILE.png]`: the SLF
-//! viewer (vilcap-viewer) on a run's SLF, in a window that follows the capture, or one
-//! frame drawn offscreen through the same pipeline into a PNG.
+//! `vilcap view RUN [--view AZ,EL] [--size WxH] [--overlay] [--screenshot FILE.png]`:
+//! the SLF viewer (vilcap-viewer) on a run's SLF, in a window that follows the capture,
+//! or one frame drawn offscreen through the same pipeline into a PNG. `--overlay` (`p`
+//! in the window) shows ψ from the file, or the sampling density where it holds none;
+//! the screenshot's line says which.
 
 use crate::cli::args::ViewArgs;
 use anyhow::{anyhow, bail, Context, Result};
@@ -42,13 +44,14 @@ pub fn run(args: &ViewArgs) -> Result<ExitCode> {
         let (rgb, info) = offscreen.render(Some(&loaded), &state)?;
         image::save_buffer(png, &rgb, size.0, size.1, image::ColorType::Rgb8).with_context(|| format!("writing {}", png.display()))?;
         println!(
-            "{}: sequence {}, {} images, from azimuth {:.1}°, elevation {:.1}°, exposure {:.4}, on {} ({:?})",
+            "{}: sequence {}, {} images, from azimuth {:.1}°, elevation {:.1}°, exposure {:.4}, overlay: {}, on {} ({:?})",
             png.display(),
             loaded.snapshot.sequence,
             loaded.snapshot.images,
             azimuth_rad.to_degrees(),
             elevation_rad.to_degrees(),
             info.exposure,
+            info.overlay.describe(),
             offscreen.gpu.adapter_info.name,
             offscreen.gpu.adapter_info.backend
         );

@@ -117,6 +117,13 @@ fn the_demo_dry_run_leaves_an_slf_that_gives_its_pose_images_back() {
     let snapshot = vilcap_slf::format::read_snapshot(&run.join("slf")).unwrap();
     assert_eq!(snapshot.images, 12, "one image per pose and camera");
     assert_eq!(snapshot.parts.len(), 1);
+    // ψ per vertex beside it: known everywhere, below its maximum where the poses saw
+    // the object, at it (never seen) elsewhere.
+    let quality = vilcap_slf::format::read_snapshot_with_quality(&run.join("slf")).unwrap().1.expect("the run's SLF carries no ψ");
+    assert_eq!(quality.vertex_count(), snapshot.vertex_count());
+    let max = vilcap_slf::format::PSI_MAX as f32;
+    let seen = quality.psi.iter().filter(|p| **p < max - 1e-3).count();
+    assert!(quality.psi.iter().all(|p| !p.is_nan()) && seen > snapshot.vertex_count() / 10 && seen < snapshot.vertex_count(), "{seen} of {} vertices below ψ's maximum", snapshot.vertex_count());
 
     let seq = vilcap::plan::SequenceSource::embedded_demo();
     let opts = vilcap::plan::CompileOptions { dry_run: true, calibration_root: crate::support::calibration_root().into() };

@@ -1,7 +1,9 @@
 //! `vilcap view RUN`: the viewer's offscreen pipeline against the headless CPU render
 //! (`vilcap::slf_render`), and its window under a real X server (Xvfb), read back from
 //! the server, against the offscreen picture — before and after the SLF is rewritten as
-//! a capture rewrites it — and closed as a window manager closes it.
+//! a capture rewrites it — and closed as a window manager closes it; the `--overlay`
+//! picture shows ψ from the file through its colour map, or says it falls back to the
+//! sampling density where the file holds no ψ.
 
 use crate::support::vilcap_cmd;
 use std::io::Read;
@@ -9,7 +11,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
-use vilcap_slf::surface::{PointModelConfig, PositionedField, SurfaceGeometry, VertexView, WlsField};
+use vilcap_slf::surface::{file_quality, PointModelConfig, PositionedField, QualityConfig, QualityTracker, SurfaceGeometry, SurfaceLightField, VertexView, WlsField};
 use vilcap_slf::wls::{centres, Basis, Layout, PointFitConfig};
 
 /// GPU tests one at a time: each lavapipe device starts a thread per core.
@@ -28,8 +30,9 @@ fn unit(v: [f64; 3]) -> [f64; 3] {
     v.map(|x| x / n)
 }
 
-/// An SLF of `images` views of the sphere (upper side only when `images` is small).
-fn write_slf(dir: &Path, images: usize, gain: f64) {
+/// An SLF of `images` views of the sphere (upper side only when `images` is small);
+/// with ψ per vertex from a quality tracker (as a capture writes it) when `with_psi`.
+fn write_slf(dir: &Path, images: usize, gain: f64, with_psi: bool) {
     let mesh = vilcap_scene::mesh::builtin::uv_sphere(1.0, 36, 24);
     let normals = mesh.normals.clone().unwrap();
     let g = SurfaceGeometry::new(mesh.positions_m, &normals, mesh.triangles).unwrap();
@@ -37,6 +40,7 @@ fn write_slf(dir: &Path, images: usize, gain: f64) {
     let config = PointModelConfig::Centres(PointFitConfig { basis: Basis::Linear, support: 2.0 * layout.spacing(), centres: centres(layout).unwrap() });
     let g2 = g.clone();
     let mut field = PositionedField::new(move || WlsField::new(g2.clone(), config.clone()));
+    let mut tracker = QualityTracker::new(g.clone(), QualityConfig::default()).unwrap();
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     for image in 0..images {
         let z = -0.2 + 1.2 * (image as f64 + 0.5) / images as f64;
@@ -44,10 +48,16 @@ fn write_slf(dir: &Path, images: usize, gain: f64) {
         let eye = [5.0 * r * (golden * image as f64).cos(), 5.0 * r * (golden * image as f64).sin(), 5.0 * z];
         let seen: Vec<bool> = g.positions_m.iter().map(|p| p[0] * (eye[0] - p[0]) + p[1] * (eye[1] - p[1]) + p[2] * (eye[2] - p[2]) > 0.1).collect();
         let radiance: Vec<[f64; 3]> = g.positions_m.iter().map(|p| truth(*p, eye, gain)).collect();
-        field.incorporate("cam0", &VertexView { image, eye_m: eye, radiance: &radiance, seen: &seen }).unwrap();
+        let view = VertexView { image, eye_m: eye, radiance: &radiance, seen: &seen };
+        if with_psi {
+            let mut part = field.part_mut("cam0");
+            tracker.observe(&view, |v| part.as_mut().and_then(|f| f.radiance(v, eye))).unwrap();
+        }
+        field.incorporate("cam0", &view).unwrap();
     }
     field.finish().unwrap();
-    vilcap_slf::format::write_snapshot(dir, &field.snapshot().unwrap().unwrap()).unwrap();
+    let quality = if with_psi { file_quality([&tracker]) } else { None };
+    vilcap_slf::format::write_snapshot_with_quality(dir, &field.snapshot().unwrap().unwrap(), quality.as_ref()).unwrap();
 }
 
 #[test]
@@ -55,7 +65,7 @@ fn the_viewers_pipeline_draws_what_the_headless_render_draws() {
     let _gpu = GPU.lock().unwrap_or_else(|p| p.into_inner());
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("slf");
-    write_slf(&dir, 120, 1.0);
+    write_slf(&dir, 120, 1.0, false);
     let loaded = vilcap_viewer::Loaded::read(&dir).unwrap();
     let size = 96u32;
     vilcap_projector::ensure_runtime_dir();
@@ -193,6 +203,11 @@ const W: u16 = 160;
 const H: u16 = 120;
 
 fn screenshot(tmp: &Path, run: &Path, name: &str, more: &[&str]) -> Vec<u8> {
+    screenshot_saying(tmp, run, name, more).0
+}
+
+/// The picture and what the command printed.
+fn screenshot_saying(tmp: &Path, run: &Path, name: &str, more: &[&str]) -> (Vec<u8>, String) {
     let png = tmp.join(name);
     let size = format!("{W}x{H}");
     let mut args = vec!["view", run.to_str().unwrap(), "--size", &size, "--screenshot", png.to_str().unwrap()];
@@ -204,7 +219,7 @@ fn screenshot(tmp: &Path, run: &Path, name: &str, more: &[&str]) -> Vec<u8> {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let image = image::open(&png).unwrap().to_rgb8();
     assert_eq!(image.dimensions(), (W as u32, H as u32));
-    image.into_raw()
+    (image.into_raw(), String::from_utf8_lossy(&out.stdout).to_string())
 }
 
 /// Pixels differing by more than one level.
@@ -237,9 +252,11 @@ fn the_window_shows_the_offscreen_picture_and_follows_a_rewritten_slf() {
     let xvfb = Xvfb::start();
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
-    write_slf(&run.join("slf"), 40, 1.0);
+    write_slf(&run.join("slf"), 40, 1.0, false);
     let first = screenshot(tmp.path(), &run, "first.png", &[]);
     assert!(first.iter().any(|b| *b > 50), "the offscreen picture is dark");
+    let (first_overlay, said) = screenshot_saying(tmp.path(), &run, "first-overlay.png", &["--overlay"]);
+    assert!(said.contains("overlay: sampling density") && said.contains("the file holds no ψ"), "{said}");
 
     let log = tmp.path().join("viewer.log");
     let mut cmd = vilcap_cmd(tmp.path(), &["view", run.to_str().unwrap(), "--view", "-40,25", "--size", &format!("{W}x{H}")]);
@@ -265,10 +282,22 @@ fn the_window_shows_the_offscreen_picture_and_follows_a_rewritten_slf() {
     assert_eq!(differing(&screen.rgb(0, 0, W, H).unwrap(), &first), 0, "the last good snapshot is no longer shown");
     std::fs::write(&description, kept).unwrap();
 
-    // A capture writes its next snapshot: more images, other values.
-    write_slf(&run.join("slf"), 120, 0.6);
+    // `p` (typed through XTEST, the pointer over the window) on an SLF without ψ: the
+    // sampling density, as the offscreen --overlay picture, and the title says so; `p`
+    // again turns it off.
+    let window = screen.windows_titled("vilcap view").unwrap()[0].0;
+    screen.type_key(window, W as i16 / 2, H as i16 / 2, 'p').unwrap();
+    wait_for_window(&screen, &first_overlay, "the window after `p` on an SLF without ψ", &mut viewer);
+    let title = screen.windows_titled("vilcap view").unwrap()[0].1.clone();
+    assert!(title.contains("overlay: sampling density") && title.contains("the file holds no ψ"), "the title: {title}");
+    screen.type_key(window, W as i16 / 2, H as i16 / 2, 'p').unwrap();
+    wait_for_window(&screen, &first, "the window after `p` again", &mut viewer);
+
+    // A capture writes its next snapshot: more images, other values, and ψ.
+    write_slf(&run.join("slf"), 120, 0.6, true);
     let second = screenshot(tmp.path(), &run, "second.png", &[]);
-    let overlay = screenshot(tmp.path(), &run, "overlay.png", &["--overlay"]);
+    let (overlay, said) = screenshot_saying(tmp.path(), &run, "overlay.png", &["--overlay"]);
+    assert!(said.contains("overlay: ψ from the file"), "{said}");
     assert!(differing(&first, &second) > 100, "the second snapshot should look different");
     let started = Instant::now();
     wait_for_window(&screen, &second, "the window after the SLF was rewritten", &mut viewer);
@@ -277,10 +306,12 @@ fn the_window_shows_the_offscreen_picture_and_follows_a_rewritten_slf() {
     assert_eq!(windows.len(), 1, "{windows:?}");
     assert!(windows[0].1.contains("sequence 120, 120 images"), "the title: {}", windows[0].1);
 
-    // `p` (typed through XTEST, the pointer over the window) shows the sampling density
-    // as the offscreen --overlay picture shows it; `q` quits, cleanly.
+    // `p` shows ψ from the file as the offscreen --overlay picture shows it, and the
+    // title says so; `q` quits, cleanly.
     screen.type_key(windows[0].0, W as i16 / 2, H as i16 / 2, 'p').unwrap();
     wait_for_window(&screen, &overlay, "the window after `p`", &mut viewer);
+    let title = screen.windows_titled("vilcap view").unwrap()[0].1.clone();
+    assert!(title.contains("overlay: ψ from the file"), "the title: {title}");
     // A drag of 20 pixels to the right turns the view 10° (0.5° a pixel) the other way.
     let turned = screenshot(tmp.path(), &run, "turned.png", &["--overlay", "--view", "-50,25"]);
     screen.drag((60, 60), (80, 60)).unwrap();
@@ -320,7 +351,7 @@ fn a_window_closed_by_the_window_manager_exits_cleanly_and_one_opened_early_wait
         assert!(Instant::now() < deadline && viewer.0.try_wait().unwrap().is_none(), "no waiting window: {titles:?}");
         std::thread::sleep(Duration::from_millis(100));
     };
-    write_slf(&run.join("slf"), 40, 1.0);
+    write_slf(&run.join("slf"), 40, 1.0, false);
     let first = screenshot(tmp.path(), &run, "first.png", &[]);
     wait_for_window(&screen, &first, "the window once the first snapshot is written", &mut viewer);
     screen.request_close(window).unwrap();
@@ -336,6 +367,51 @@ fn a_window_closed_by_the_window_manager_exits_cleanly_and_one_opened_early_wait
     viewer.0.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     assert!(status.success(), "the viewer exited with {status}: {err}");
     drop(xvfb);
+}
+
+#[test]
+fn the_overlay_screenshot_draws_a_known_psi_in_its_colour_map() {
+    let _gpu = GPU.lock().unwrap_or_else(|p| p.into_inner());
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    // ψ = √2 · (1 + z)/2 on the unit sphere, not known where x > 0.5.
+    let snapshot = vilcap_viewer::synthetic::sphere(24, 36, 1, 10, [1.0, 0.8, 0.5]);
+    let quality = vilcap_viewer::synthetic::psi_pattern(&snapshot);
+    vilcap_slf::format::write_snapshot_with_quality(&run.join("slf"), &snapshot, Some(&quality)).unwrap();
+    let (got, said) = screenshot_saying(tmp.path(), &run, "psi.png", &["--overlay", "--view", "69,6", "--distance-rel", "3"]);
+    assert!(said.contains("overlay: ψ from the file"), "{said}");
+    let loaded = vilcap_viewer::Loaded::read(&run.join("slf")).unwrap();
+    assert!(loaded.quality.as_deref() == Some(&quality), "ψ read back differs");
+    let view = vilcap_viewer::OrbitView { azimuth_rad: 69f64.to_radians(), elevation_rad: 6f64.to_radians(), distance_rel: 3.0 };
+    let camera = vilcap_viewer::camera::OrbitCamera::new(loaded.bounds, view, W as u32, H as u32).unwrap();
+    let (mut known, mut unknown, mut worst) = (0, 0, 0);
+    let (mut blue, mut red) = (false, false);
+    for (v, p) in loaded.snapshot.geometry.positions_m.iter().enumerate() {
+        let p = p.map(|x| x as f64);
+        let to_eye: Vec<f64> = (0..3).map(|k| camera.eye_m[k] - p[k]).collect();
+        let cos = (0..3).map(|k| p[k] * to_eye[k]).sum::<f64>() / to_eye.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let Some(px) = camera.project(p) else { continue };
+        let psi = quality.psi[v];
+        // Facing the eye; unknown only counted where its neighbours are unknown too.
+        if cos < 0.5 || (psi.is_nan() && p[0] < 0.75) {
+            continue;
+        }
+        let i = ((px[1].round() as usize) * W as usize + px[0].round() as usize) * 3;
+        let want = vilcap_viewer::overlay::psi_rgb8(Some(psi));
+        worst = worst.max((0..3).map(|k| (got[i + k] as i32 - want[k] as i32).abs()).max().unwrap());
+        if psi.is_nan() {
+            unknown += 1;
+        } else {
+            known += 1;
+            blue |= psi < 0.5;
+            red |= psi > 1.0;
+        }
+    }
+    eprintln!("{known} known and {unknown} unknown vertices checked, worst {worst} levels");
+    assert!(known > 40 && unknown > 5 && blue && red, "{known} known (blue {blue}, red {red}), {unknown} unknown");
+    // Its nearest pixel centre is up to half a pixel from the vertex, where ψ (and the
+    // map's steepest channel, 4 × 255 over ψ's range) has moved on a little.
+    assert!(worst <= 4, "a vertex's pixel is {worst} levels off ψ's colour");
 }
 
 #[test]

@@ -11,16 +11,19 @@
 //! exactly as `vilcap render`'s PNG preview is ([`tonemap`]). So the window, the
 //! offscreen picture and the headless CPU render agree pixel for pixel, edges aside.
 //!
-//! The ψ overlay (`p`) is the file's *sampling density* toward the current view
-//! ([`shading::sampling_density`]): the file holds no ψ, and the density is a proxy
-//! for ψ's ψ_h part (where the SLF has few samples near the view direction). Low
-//! density is drawn as a red tint over the radiance.
+//! The ψ overlay (`p`, [`overlay`]) shows the file's ψ per vertex (format version 2's
+//! quality atlas) through a fixed colour map over ψ's range, dark blue at 0 to red at
+//! √2, in place of the radiance. Where the file holds no ψ (a version-1 file, a writer
+//! that tracks none) it falls back to the file's *sampling density* toward the current
+//! view ([`shading::sampling_density`]), a proxy for ψ's ψ_h part, drawn as a red tint
+//! over the radiance; the window's title (and `--screenshot`'s line) says which.
 
 pub mod camera;
 pub mod error;
 pub mod gpu;
 pub mod headless;
 pub mod live;
+pub mod overlay;
 pub mod pipeline;
 pub mod shading;
 pub mod synthetic;
@@ -32,5 +35,6 @@ pub use camera::{Bounds, OrbitCamera, OrbitView};
 pub use error::ViewerError;
 pub use headless::Offscreen;
 pub use live::{slf_folder, Loaded, Update, Watcher};
+pub use overlay::Overlay;
 pub use pipeline::ViewState;
 pub use window::{run_window, WindowOptions};

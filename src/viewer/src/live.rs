@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, SystemTime};
-use vilcap_slf::format::{read_snapshot, SlfSnapshot, DESCRIPTION_FILE};
+use vilcap_slf::format::{read_snapshot_with_quality, SlfSnapshot, VertexQuality, DESCRIPTION_FILE};
 
 /// The folder holding `slf.json`: the one named, or a run folder's `slf/`.
 pub fn slf_folder(path: &Path) -> PathBuf {
@@ -25,6 +25,8 @@ pub fn slf_folder(path: &Path) -> PathBuf {
 #[derive(Debug, Clone)]
 pub struct Loaded {
     pub snapshot: Arc<SlfSnapshot>,
+    /// ψ per vertex, where the file holds it (the `p` overlay shows it).
+    pub quality: Option<Arc<VertexQuality>>,
     pub bounds: Bounds,
     /// Distinct for every load in this process (what the pipeline's caches key on).
     pub id: u64,
@@ -33,14 +35,23 @@ pub struct Loaded {
 static LOADS: AtomicU64 = AtomicU64::new(1);
 
 impl Loaded {
+    /// A snapshot without ψ.
     pub fn new(snapshot: SlfSnapshot, folder: &Path) -> Result<Loaded, ViewerError> {
+        Loaded::with_quality(snapshot, None, folder)
+    }
+
+    /// `quality`, when given, has one value per vertex of `snapshot`.
+    pub fn with_quality(snapshot: SlfSnapshot, quality: Option<VertexQuality>, folder: &Path) -> Result<Loaded, ViewerError> {
         let bounds = Bounds::of(&snapshot).ok_or_else(|| ViewerError::Slf { path: folder.join(DESCRIPTION_FILE), message: "it has no vertices".into() })?;
-        Ok(Loaded { snapshot: Arc::new(snapshot), bounds, id: LOADS.fetch_add(1, Ordering::Relaxed) })
+        if let Some(q) = &quality {
+            q.check(snapshot.vertex_count()).map_err(|reason| ViewerError::Slf { path: folder.join(DESCRIPTION_FILE), message: format!("quality: {reason}") })?;
+        }
+        Ok(Loaded { snapshot: Arc::new(snapshot), quality: quality.map(Arc::new), bounds, id: LOADS.fetch_add(1, Ordering::Relaxed) })
     }
 
     pub fn read(folder: &Path) -> Result<Loaded, ViewerError> {
-        let snapshot = read_snapshot(folder).map_err(|e| ViewerError::Slf { path: folder.to_path_buf(), message: e.to_string() })?;
-        Loaded::new(snapshot, folder)
+        let (snapshot, quality) = read_snapshot_with_quality(folder).map_err(|e| ViewerError::Slf { path: folder.to_path_buf(), message: e.to_string() })?;
+        Loaded::with_quality(snapshot, quality, folder)
     }
 }
 

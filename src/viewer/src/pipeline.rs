@@ -4,6 +4,7 @@
 
 use crate::camera::{OrbitCamera, OrbitView};
 use crate::live::Loaded;
+use crate::overlay::Overlay;
 use crate::shading::{shade, GpuVertex};
 use wgpu::util::DeviceExt;
 
@@ -29,6 +30,8 @@ impl Default for ViewState {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameInfo {
     pub exposure: f64,
+    /// What the overlay showed (off without a snapshot).
+    pub overlay: Overlay,
     /// Whether the vertex colours were evaluated again for this frame.
     pub shaded: bool,
 }
@@ -38,7 +41,7 @@ struct ShadedFor {
     load: u64,
     eye_m: [f64; 3],
     exposure: Option<f64>,
-    density: bool,
+    overlay: Overlay,
 }
 
 pub struct SlfPipeline {
@@ -71,7 +74,7 @@ impl SlfPipeline {
             }],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("slf view"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Float32];
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Float32x2];
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("slf view"),
             layout: Some(&pipeline_layout),
@@ -134,7 +137,9 @@ impl SlfPipeline {
     ) -> Result<FrameInfo, String> {
         let mut shaded = false;
         let mut draw = None;
+        let mut overlay = Overlay::Off;
         if let Some(loaded) = loaded {
+            overlay = Overlay::choose(state.overlay, loaded);
             let camera = OrbitCamera::new(loaded.bounds, state.view, size.0, size.1)?;
             let snapshot = &loaded.snapshot;
             if self.geometry.as_ref().is_none_or(|g| g.0 != loaded.id) {
@@ -153,9 +158,9 @@ impl SlfPipeline {
                 self.geometry = Some((loaded.id, vertices, index_buffer, indices.len() as u32));
                 self.shaded_for = None;
             }
-            let key = ShadedFor { load: loaded.id, eye_m: camera.eye_m, exposure: state.exposure, density: state.overlay };
+            let key = ShadedFor { load: loaded.id, eye_m: camera.eye_m, exposure: state.exposure, overlay };
             if self.shaded_for != Some(key) {
-                let (vertices, exposure) = shade(snapshot, camera.eye_m, state.exposure, state.overlay);
+                let (vertices, exposure) = shade(snapshot, loaded.quality.as_deref(), camera.eye_m, state.exposure, overlay);
                 if let Some((_, buffer, _, _)) = &self.geometry {
                     if !vertices.is_empty() {
                         queue.write_buffer(buffer, 0, bytemuck::cast_slice(&vertices));
@@ -169,7 +174,7 @@ impl SlfPipeline {
             for (c, column) in camera.clip_from_object().iter().enumerate() {
                 uniform[4 * c..4 * c + 4].copy_from_slice(column);
             }
-            uniform[16] = if state.overlay { 1.0 } else { 0.0 };
+            uniform[16] = overlay.mode();
             queue.write_buffer(&self.uniform, 0, bytemuck::cast_slice(&uniform));
             draw = self.geometry.as_ref().map(|(_, v, i, n)| (v.clone(), i.clone(), *n));
         }
@@ -213,6 +218,6 @@ impl SlfPipeline {
                 pass.draw_indexed(0..*count, 0, 0..1);
             }
         }
-        Ok(FrameInfo { exposure: self.exposure, shaded })
+        Ok(FrameInfo { exposure: self.exposure, overlay, shaded })
     }
 }

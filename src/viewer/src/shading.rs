@@ -1,7 +1,9 @@
 //! What each vertex carries into the pipeline for one eye: its radiance toward the eye
-//! (scaled by the exposure) and its sampling density, evaluated on the CPU.
+//! (scaled by the exposure) and what the overlay shows there (ψ from the file, or the
+//! sampling density), evaluated on the CPU.
 
-use vilcap_slf::format::{ModelSnapshot, SlfSnapshot};
+use crate::overlay::Overlay;
+use vilcap_slf::format::{ModelSnapshot, SlfSnapshot, VertexQuality};
 use vilcap_slf::surface::LocalFrame;
 use vilcap_slf::wls::{disk_from_direction, wendland_c2};
 
@@ -14,8 +16,11 @@ pub struct GpuVertex {
     /// and 0 where not: the shader divides the interpolated colour by the interpolated
     /// `w`, which blends over the corners with data as the CPU renderer does.
     pub colour: [f32; 4],
-    /// Sampling density toward the eye, 0 (none) to 1 (well sampled).
-    pub density: f32,
+    /// `(value · k, k)`, blended across a triangle as `colour` is: for
+    /// [`Overlay::Psi`], ψ with `k` 1 where it is known and 0 where not (NaN); for
+    /// [`Overlay::Density`] the sampling density toward the eye, 0 (none) to 1 (well
+    /// sampled), with `k` 1; unused (`(0, 1)`) with the overlay off.
+    pub overlay: [f32; 2],
 }
 
 fn widen(v: [f32; 3]) -> [f64; 3] {
@@ -54,7 +59,7 @@ pub fn auto_exposure(snapshot: &SlfSnapshot, radiance: &[Option<[f64; 3]>], eye_
 }
 
 /// The file's sampling density toward `eye_m`, per vertex, in [0, 1] — shown as the
-/// ψ overlay, a proxy for ψ's ψ_h part (the file holds no ψ). For a WLS part:
+/// overlay where the file holds no ψ, a proxy for ψ's ψ_h part. For a WLS part:
 /// `Σᵢ wendland_c2(‖x − cᵢ‖, h) · weightᵢ` over the vertex's centres at the view's disk
 /// point `x`, divided by its 95th percentile over the vertices facing the eye (so 1 is
 /// as well sampled as the best-sampled 5 % of what is seen) and clamped to 1. For an SVD
@@ -112,15 +117,21 @@ pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
 }
 
 /// The vertex buffer for one eye. `exposure`: the one to use, or `None` for the
-/// automatic rule; returns the exposure used.
-pub fn shade(snapshot: &SlfSnapshot, eye_m: [f64; 3], exposure: Option<f64>, with_density: bool) -> (Vec<GpuVertex>, f64) {
+/// automatic rule; returns the exposure used. `quality` is read for [`Overlay::Psi`]
+/// (without it, ψ shows as unknown).
+pub fn shade(snapshot: &SlfSnapshot, quality: Option<&VertexQuality>, eye_m: [f64; 3], exposure: Option<f64>, overlay: Overlay) -> (Vec<GpuVertex>, f64) {
     let radiance = radiance(snapshot, eye_m);
     let exposure = exposure.unwrap_or_else(|| auto_exposure(snapshot, &radiance, eye_m));
-    let density = if with_density { sampling_density(snapshot, eye_m) } else { vec![1.0; radiance.len()] };
+    let n = radiance.len();
+    let values: Vec<[f32; 2]> = match overlay {
+        Overlay::Off => vec![[0.0, 1.0]; n],
+        Overlay::Density => sampling_density(snapshot, eye_m).into_iter().map(|d| [d, 1.0]).collect(),
+        Overlay::Psi => (0..n).map(|v| quality.and_then(|q| q.psi.get(v)).filter(|p| !p.is_nan()).map_or([0.0, 0.0], |p| [*p, 1.0])).collect(),
+    };
     let vertices = radiance
         .iter()
         .zip(&snapshot.geometry.positions_m)
-        .zip(density)
+        .zip(values)
         .map(|((r, p), d)| GpuVertex {
             position_m: *p,
             colour: match r {
@@ -130,7 +141,7 @@ pub fn shade(snapshot: &SlfSnapshot, eye_m: [f64; 3], exposure: Option<f64>, wit
                 }
                 None => [0.0; 4],
             },
-            density: d,
+            overlay: d,
         })
         .collect();
     (vertices, exposure)

@@ -1,7 +1,7 @@
 //! A small synthetic SLF (a UV sphere with a view-dependent WLS part), for tests and
 //! for trying the viewer without a capture.
 
-use vilcap_slf::format::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, WlsSnapshot};
+use vilcap_slf::format::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, VertexQuality, WlsSnapshot};
 use vilcap_slf::wls::Basis;
 
 /// A unit sphere of `rings` × `segments`, its radiance `(0.3 + 0.2 z + 0.1 x_d) · tint`
@@ -48,4 +48,14 @@ pub fn sphere(rings: u32, segments: u32, sequence: u64, images: u64, tint: [f32;
             model: ModelSnapshot::Wls(WlsSnapshot { basis: Basis::Linear, support, centres: vec![[0.0, 0.0]], coefficients, weights }),
         }],
     }
+}
+
+/// A known ψ over `snapshot`'s vertices, for the overlay's tests: both parts
+/// `(1 + z) / 2` at a vertex of height `z` (so ψ = √2 · (1 + z)/2, 0 at the bottom of
+/// the unit sphere, √2 at its top), and not known (NaN) where `x > 0.5`.
+pub fn psi_pattern(snapshot: &SlfSnapshot) -> VertexQuality {
+    VertexQuality::from_parts(snapshot.geometry.positions_m.iter().map(|p| {
+        let part = (1.0 + p[2] as f64) / 2.0;
+        (p[0] <= 0.5).then_some((part, part))
+    }))
 }

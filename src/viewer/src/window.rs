@@ -1,12 +1,14 @@
 //! The window: a winit 0.30 event loop on the main thread (X11), a wgpu surface in a
 //! linear 8-bit format (the shader stores encoded levels, so an sRGB surface would
 //! encode them twice) and the shared [`SlfPipeline`]. Mouse drag orbits, the wheel
-//! zooms, `p` toggles the sampling-density overlay, `q` or Esc quits. The SLF is
+//! zooms, `p` toggles the overlay (ψ from the file, or the sampling density where the
+//! file holds no ψ; the title says which), `q` or Esc quits. The SLF is
 //! watched ([`Watcher`]) and redrawn when a capture writes a new snapshot.
 
 use crate::error::ViewerError;
 use crate::gpu::Gpu;
 use crate::live::{Loaded, Update, Watcher};
+use crate::overlay::Overlay;
 use crate::pipeline::{SlfPipeline, ViewState};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -133,7 +135,10 @@ impl App {
             t += &format!(" — exposure {e:.4}");
         }
         if self.state.overlay {
-            t += " — overlay: sampling density (red: undersampled)";
+            match &self.loaded {
+                Some(l) => t += &format!(" — overlay: {}", Overlay::choose(true, l).describe()),
+                None => t += " — overlay on",
+            }
         }
         if let Some(p) = &self.problem {
             t += &format!(" — {}: {p}", if self.loaded.is_some() { "showing the last good snapshot" } else { "waiting for the SLF" });

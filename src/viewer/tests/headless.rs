@@ -5,7 +5,8 @@
 
 use std::sync::Mutex;
 use vilcap_viewer::camera::OrbitCamera;
-use vilcap_viewer::{shading, synthetic, tonemap, Loaded, Offscreen, OrbitView, Update, ViewState, Watcher};
+use vilcap_viewer::overlay::psi_rgb8;
+use vilcap_viewer::{shading, synthetic, tonemap, Loaded, Offscreen, OrbitView, Overlay, Update, ViewState, Watcher};
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -61,6 +62,77 @@ fn vertices_show_their_radiance_tone_mapped_at_their_pixels() {
     let (_, auto) = gpu.render(Some(&loaded), &ViewState { exposure: None, ..state }).unwrap();
     let want = shading::auto_exposure(&loaded.snapshot, &radiance, camera.eye_m);
     assert!((auto.exposure - want).abs() < 1e-12 && want > 1.0, "{} against {want}", auto.exposure);
+}
+
+/// The vertices of the sphere that fall within `within` pixels (per axis) of a pixel
+/// centre and face the eye squarely, with that pixel's index into an RGB8 picture.
+fn vertex_pixels(loaded: &Loaded, camera: &OrbitCamera, w: u32, within: f64) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for (v, p) in loaded.snapshot.geometry.positions_m.iter().enumerate() {
+        let p64 = p.map(|x| x as f64);
+        let to_eye: Vec<f64> = (0..3).map(|k| camera.eye_m[k] - p64[k]).collect();
+        let cos = (0..3).map(|k| p64[k] * to_eye[k]).sum::<f64>() / to_eye.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let Some(px) = camera.project(p64) else { continue };
+        let (c, r) = (px[0].round(), px[1].round());
+        if cos < 0.5 || (px[0] - c).abs() > within || (px[1] - r).abs() > within {
+            continue;
+        }
+        out.push((v, ((r as u32 * w + c as u32) * 3) as usize));
+    }
+    out
+}
+
+#[test]
+fn the_overlay_shows_the_files_psi_through_its_colour_map() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    let tmp = tempfile::tempdir().unwrap();
+    let snapshot = synthetic::sphere(24, 36, 1, 10, [1.0, 0.8, 0.5]);
+    let quality = synthetic::psi_pattern(&snapshot);
+    let plain = Loaded::new(snapshot.clone(), tmp.path()).unwrap();
+    let loaded = Loaded::with_quality(snapshot, Some(quality.clone()), tmp.path()).unwrap();
+    let (w, h) = (320u32, 240u32);
+    let mut gpu = offscreen(w, h);
+    // From the side, the unknown cap (x > 0.5) at the right.
+    let state = ViewState { view: OrbitView { azimuth_rad: 1.2, elevation_rad: 0.1, distance_rel: 3.0 }, exposure: Some(2.0), overlay: true };
+    let (rgb, info) = gpu.render(Some(&loaded), &state).unwrap();
+    assert_eq!(info.overlay, Overlay::Psi);
+    let camera = OrbitCamera::new(loaded.bounds, state.view, w, h).unwrap();
+    let (mut known, mut unknown, mut worst, mut lo, mut hi) = (0, 0, 0, f32::MAX, 0f32);
+    // ψ changes little over a pixel here: every vertex's nearest pixel shows its ψ.
+    for (v, i) in vertex_pixels(&loaded, &camera, w, 0.5) {
+        let psi = quality.psi[v];
+        let x = loaded.snapshot.geometry.positions_m[v][0];
+        if psi.is_nan() {
+            // Grey only where every corner around it is unknown too.
+            if x < 0.75 {
+                continue;
+            }
+            unknown += 1;
+        } else {
+            known += 1;
+            lo = lo.min(psi);
+            hi = hi.max(psi);
+        }
+        let want = psi_rgb8(Some(psi));
+        for ch in 0..3 {
+            worst = worst.max((rgb[i + ch] as i32 - want[ch] as i32).abs());
+        }
+    }
+    assert!(known >= 40 && unknown >= 5, "{known} known and {unknown} unknown vertices fell on pixel centres");
+    assert!(hi - lo > 0.8, "the vertices checked span ψ {lo}..{hi} only");
+    eprintln!("{known} known and {unknown} unknown vertices on pixel centres, ψ {lo:.3}..{hi:.3}, worst {worst} levels");
+    assert!(worst <= 3, "a vertex's pixel is {worst} levels off ψ's colour");
+    // Off the object: black still.
+    assert_eq!(&rgb[..3], &[0, 0, 0]);
+
+    // The same SLF without ψ: the sampling-density proxy, another picture.
+    let (proxy, info) = gpu.render(Some(&plain), &state).unwrap();
+    assert_eq!(info.overlay, Overlay::Density);
+    assert_ne!(proxy, rgb);
+    let (off, info) = gpu.render(Some(&loaded), &ViewState { overlay: false, ..state }).unwrap();
+    assert_eq!(info.overlay, Overlay::Off);
+    let (plain_off, _) = gpu.render(Some(&plain), &ViewState { overlay: false, ..state }).unwrap();
+    assert_eq!(off, plain_off, "with the overlay off, ψ changes nothing");
 }
 
 #[test]

@@ -14,12 +14,17 @@ use sha2::{Digest, Sha256};
 
 use super::atlas::{decode, encode, Atlas, Kind, Samples};
 use super::error::FormatError;
+use super::quality::VertexQuality;
 use super::snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsSnapshot};
 use crate::wls::Basis;
 
 pub const DESCRIPTION_FILE: &str = "slf.json";
 pub const FORMAT_NAME: &str = "vilcap-slf";
-pub const FORMAT_VERSION: u32 = 1;
+/// The version this build writes. It reads every version from 1 up to it: version 2
+/// added the optional `quality` atlas (a version-1 description never names one).
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest version this build reads.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -48,6 +53,9 @@ struct Description {
     vertices: AtlasRef,
     triangles: AtlasRef,
     parts: Vec<PartDescription>,
+    /// Version 2: ψ per vertex (`quality.rs`); absent where the writer tracks none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    quality: Option<AtlasRef>,
 }
 
 fn sha256(bytes: &[u8]) -> String {
@@ -115,14 +123,27 @@ fn basis_name(b: Basis) -> &'static str {
 }
 
 /// Write `snapshot` into `dir` (created if missing) and remove the atlases no longer
-/// named. Returns the description's path.
+/// named. Returns the description's path. No quality atlas: see
+/// [`write_snapshot_with_quality`].
 pub fn write_snapshot(dir: &Path, snapshot: &SlfSnapshot) -> Result<PathBuf, FormatError> {
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    write_snapshot_with_quality(dir, snapshot, None)
+}
+
+/// The channels of the quality atlas, in the order [`VertexQuality`] holds them.
+const QUALITY_CHANNELS: [&str; 3] = ["psi", "psi_p", "psi_h"];
+
+/// [`write_snapshot`], with ψ per vertex when `quality` is given (checked first:
+/// one value per vertex, each in its range or NaN, ψ its parts').
+pub fn write_snapshot_with_quality(dir: &Path, snapshot: &SlfSnapshot, quality: Option<&VertexQuality>) -> Result<PathBuf, FormatError> {
     let n = snapshot.vertex_count();
     let g = &snapshot.geometry;
     if g.normals.len() != n {
         return Err(FormatError::Inconsistent(format!("{n} positions but {} normals", g.normals.len())));
     }
+    if let Some(q) = quality {
+        q.check(n).map_err(|reason| FormatError::Inconsistent(format!("quality: {reason}")))?;
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut w = Writer { dir, written: BTreeSet::new() };
     let mut vertex_channels = xyz_channels("P", &g.positions_m);
     vertex_channels.extend(xyz_channels("N", &g.normals));
@@ -172,6 +193,13 @@ pub fn write_snapshot(dir: &Path, snapshot: &SlfSnapshot) -> Result<PathBuf, For
             }
         });
     }
+    let quality = match quality {
+        Some(q) => {
+            let channels = QUALITY_CHANNELS.iter().zip([&q.psi, &q.psi_p, &q.psi_h]).map(|(name, v)| (name.to_string(), Samples::F32(v.clone()))).collect();
+            Some(w.atlas("quality", &Atlas { elements: n, channels })?)
+        }
+        None => None,
+    };
     let description = Description {
         format: FORMAT_NAME.into(),
         format_version: FORMAT_VERSION,
@@ -182,6 +210,7 @@ pub fn write_snapshot(dir: &Path, snapshot: &SlfSnapshot) -> Result<PathBuf, For
         vertices,
         triangles,
         parts,
+        quality,
     };
     let json = serde_json::to_vec_pretty(&description).map_err(|e| FormatError::Inconsistent(e.to_string()))?;
     let path = dir.join(DESCRIPTION_FILE);
@@ -200,11 +229,18 @@ pub fn write_snapshot(dir: &Path, snapshot: &SlfSnapshot) -> Result<PathBuf, For
 fn is_atlas_name(name: &str) -> bool {
     let stem = name.trim_end_matches(".exr");
     let Some((role, hash)) = stem.rsplit_once('-') else { return false };
-    hash.len() == 16 && hash.chars().all(|c| c.is_ascii_hexdigit()) && (role == "vertices" || role == "triangles" || role.starts_with("part"))
+    hash.len() == 16 && hash.chars().all(|c| c.is_ascii_hexdigit()) && (role == "vertices" || role == "triangles" || role == "quality" || role.starts_with("part"))
 }
 
-/// Read the snapshot in `dir`, checking every atlas against its hash.
+/// Read the snapshot in `dir`, checking every atlas against its hash (the quality
+/// atlas too, if it names one; see [`read_snapshot_with_quality`]).
 pub fn read_snapshot(dir: &Path) -> Result<SlfSnapshot, FormatError> {
+    read_snapshot_with_quality(dir).map(|(snapshot, _)| snapshot)
+}
+
+/// The snapshot in `dir` and its ψ per vertex (`None`: the file holds none — a
+/// version-1 file, or a writer that tracks no quality).
+pub fn read_snapshot_with_quality(dir: &Path) -> Result<(SlfSnapshot, Option<VertexQuality>), FormatError> {
     // An atlas removed under us by a newer write: that newer description is complete.
     match read_once(dir) {
         Err(FormatError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound && dir.join(DESCRIPTION_FILE).exists() => read_once(dir),
@@ -212,7 +248,7 @@ pub fn read_snapshot(dir: &Path) -> Result<SlfSnapshot, FormatError> {
     }
 }
 
-fn read_once(dir: &Path) -> Result<SlfSnapshot, FormatError> {
+fn read_once(dir: &Path) -> Result<(SlfSnapshot, Option<VertexQuality>), FormatError> {
     let path = dir.join(DESCRIPTION_FILE);
     let text = std::fs::read(&path).map_err(io(&path))?;
     let value: serde_json::Value = serde_json::from_slice(&text).map_err(|e| FormatError::NotSlf { path: path.clone(), reason: e.to_string() })?;
@@ -220,8 +256,8 @@ fn read_once(dir: &Path) -> Result<SlfSnapshot, FormatError> {
         return Err(FormatError::NotSlf { path, reason: format!("field `format` must be \"{FORMAT_NAME}\"") });
     }
     let found = value.get("format_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
-    if found != FORMAT_VERSION {
-        return Err(FormatError::Version { path, found, supported: FORMAT_VERSION });
+    if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&found) {
+        return Err(FormatError::Version { path, found, oldest: OLDEST_FORMAT_VERSION, newest: FORMAT_VERSION });
     }
     let d: Description = serde_json::from_value(value).map_err(|e| FormatError::NotSlf { path: path.clone(), reason: e.to_string() })?;
     let load = |r: &AtlasRef, want: &[(String, Kind)], expected: usize, field: &str| -> Result<Atlas, FormatError> {
@@ -235,9 +271,9 @@ fn read_once(dir: &Path) -> Result<SlfSnapshot, FormatError> {
         let bytes = std::fs::read(&file).map_err(io(&file))?;
         let actual = sha256(&bytes);
         if actual != r.sha256 {
-            return Err(FormatError::Hash { path: file, named: r.sha256.clone(), actual });
+            return Err(FormatError::Hash { path: file, field: field.to_string(), named: r.sha256.clone(), actual });
         }
-        decode(&bytes, r.elements, want).map_err(|reason| FormatError::Atlas { path: file, reason })
+        decode(&bytes, r.elements, want).map_err(|reason| FormatError::Atlas { path: file, field: field.to_string(), reason })
     };
     let f = |names: &[String]| names.iter().map(|n| (n.clone(), Kind::F32)).collect::<Vec<_>>();
     let xyz = |p: &str| ["X", "Y", "Z"].map(|a| format!("{p}.{a}")).to_vec();
@@ -322,7 +358,17 @@ fn read_once(dir: &Path) -> Result<SlfSnapshot, FormatError> {
             }
         });
     }
-    Ok(SlfSnapshot { sequence: d.sequence, images: d.images, geometry, parts })
+    let quality = match &d.quality {
+        None => None,
+        Some(_) if found < 2 => return Err(FormatError::Field { path: path.clone(), field: "quality".into(), reason: format!("a quality atlas needs format_version 2 or later; this description says {found}") }),
+        Some(r) => {
+            let atlas = load(r, &QUALITY_CHANNELS.map(|c| (c.to_string(), Kind::F32)), n, "quality")?;
+            let q = VertexQuality { psi: f32_channel(&atlas, 0).to_vec(), psi_p: f32_channel(&atlas, 1).to_vec(), psi_h: f32_channel(&atlas, 2).to_vec() };
+            q.check(n).map_err(|reason| FormatError::Atlas { path: dir.join(&r.path), field: "quality".into(), reason })?;
+            Some(q)
+        }
+    };
+    Ok((SlfSnapshot { sequence: d.sequence, images: d.images, geometry, parts }, quality))
 }
 
 fn f32_channel(a: &Atlas, k: usize) -> &[f32] {

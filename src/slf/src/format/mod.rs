@@ -4,11 +4,13 @@
 //!
 //! - `snapshot.rs`: the SLF as the file holds it, and its evaluation.
 //! - `atlas.rs`: per-element channels as EXR texels.
+//! - `quality.rs`: the optional per-vertex quality atlas (ψ, ψ_p, ψ_h; version 2).
 //! - `files.rs`: writing and reading the folder.
 
 mod atlas;
 mod error;
 mod files;
+mod quality;
 mod snapshot;
 
 #[cfg(test)]
@@ -16,5 +18,6 @@ mod tests;
 
 pub use atlas::ATLAS_WIDTH;
 pub use error::FormatError;
-pub use files::{read_snapshot, write_snapshot, DESCRIPTION_FILE, FORMAT_NAME, FORMAT_VERSION};
+pub use files::{read_snapshot, read_snapshot_with_quality, write_snapshot, write_snapshot_with_quality, DESCRIPTION_FILE, FORMAT_NAME, FORMAT_VERSION, OLDEST_FORMAT_VERSION};
+pub use quality::{VertexQuality, PSI_MAX};
 pub use snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsSnapshot};

@@ -1,5 +1,5 @@
 use super::*;
-use crate::surface::{PointModelConfig, PositionedField, SlfError, SurfaceLightField, SvdField, SvdFieldConfig, WlsField};
+use crate::surface::{file_quality, hemisphere_directions, PointModelConfig, PositionedField, QualityConfig, QualityTracker, SlfError, SurfaceLightField, SvdField, SvdFieldConfig, WlsField};
 use crate::test_scene::{eyes, sphere, train};
 use crate::wls::{centres, AdaptiveConfig, Basis, Layout, PointFitConfig};
 use std::path::Path;
@@ -118,7 +118,7 @@ fn damaged_or_foreign_files_are_refused_with_the_reason() {
     assert!(read_snapshot(dir.path()).is_ok());
 
     for (edit, want) in [
-        (text.replace("\"format_version\": 1", "\"format_version\": 7"), "format_version 7"),
+        (text.replace("\"format_version\": 2", "\"format_version\": 7"), "format_version 7"),
         (text.replace("\"vilcap-slf\"", "\"other\""), "field `format`"),
         (text.replace("\"images\": 12", "\"images\": 12, \"colour\": 3"), "unknown field `colour`"),
         (text.replace("\"basis\": \"linear\"", "\"basis\": \"cubic\""), "parts[0].basis"),
@@ -137,4 +137,168 @@ fn a_quadtree_field_says_it_cannot_be_written_yet() {
     let config = AdaptiveConfig { basis: Basis::Linear, max_depth: 2, support_over_half_diagonal: 1.5, split_tolerance_rel: None, min_samples: 6 };
     let mut field = WlsField::new(g, PointModelConfig::Quadtree(config)).unwrap();
     assert!(matches!(field.snapshot_model(), Err(SlfError::Config(reason)) if reason.contains("quadtree")));
+}
+
+/// A field of two camera positions with a quality tracker each, as `SlfStream` keeps
+/// them; its file quality (the worst over positions), with vertex 0 marked unknown.
+fn field_with_quality() -> (SlfSnapshot, VertexQuality, Vec<QualityTracker>) {
+    let g = sphere(10, 14);
+    let g2 = g.clone();
+    let mut field = PositionedField::new(move || WlsField::new(g2.clone(), wls_config()));
+    let mut trackers = Vec::new();
+    for (position, phase, count) in [("front", 0.0, 30), ("side", 0.9, 6)] {
+        let mut tracker = QualityTracker::new(g.clone(), QualityConfig::default()).unwrap();
+        for (image, eye) in eyes(count, phase).iter().enumerate() {
+            let (radiance, seen) = crate::test_scene::view_samples(&g, *eye);
+            let view = crate::surface::VertexView { image, eye_m: *eye, radiance: &radiance, seen: &seen };
+            let mut part = field.part_mut(position);
+            tracker.observe(&view, |v| part.as_mut().and_then(|f| f.radiance(v, *eye))).unwrap();
+            field.incorporate(position, &view).unwrap();
+        }
+        trackers.push(tracker);
+    }
+    let mut quality = file_quality(&trackers).unwrap();
+    quality.psi[0] = f32::NAN;
+    quality.psi_p[0] = f32::NAN;
+    quality.psi_h[0] = f32::NAN;
+    (field.snapshot().unwrap().unwrap(), quality, trackers)
+}
+
+#[test]
+fn the_file_quality_is_the_worst_over_positions_in_range() {
+    assert_eq!(hemisphere_directions(QualityConfig::default().min_cos_view).len(), 95);
+    let (snapshot, quality, trackers) = field_with_quality();
+    let n = snapshot.vertex_count();
+    assert_eq!(quality.vertex_count(), n);
+    quality.check(n).unwrap();
+    let parts: Vec<Vec<(f64, f64)>> = trackers.iter().map(|t| t.vertex_quality()).collect();
+    let (mut seen, mut unseen) = (0, 0);
+    for v in 1..n {
+        let (p, h) = (parts[0][v].0.max(parts[1][v].0), parts[0][v].1.max(parts[1][v].1));
+        assert_eq!((quality.psi_p[v], quality.psi_h[v]), (p as f32, h as f32), "vertex {v}");
+        assert_eq!(quality.psi[v], (p * p + h * h).sqrt() as f32);
+        assert!((0.0..=PSI_MAX as f32).contains(&quality.psi[v]));
+        if p == 1.0 && h == 1.0 {
+            unseen += 1;
+        } else {
+            seen += 1;
+        }
+    }
+    assert!(seen > n / 4 && unseen > 0, "{seen} seen by both positions, {unseen} not");
+    // More views, a better sampled hemisphere: the front's thirty against the side's six.
+    let mean_h = |t: usize| parts[t].iter().map(|q| q.1).sum::<f64>() / n as f64;
+    assert!(mean_h(0) < mean_h(1), "mean ψ̄_h: front {} against side {}", mean_h(0), mean_h(1));
+}
+
+#[test]
+fn an_slf_with_quality_round_trips_bit_for_bit() {
+    let (snapshot, quality, _) = field_with_quality();
+    let a = tempfile::tempdir().unwrap();
+    write_snapshot_with_quality(a.path(), &snapshot, Some(&quality)).unwrap();
+    assert!(files(a.path()).iter().any(|(n, _)| n.starts_with("quality-") && n.ends_with(".exr")));
+    let (back, back_quality) = read_snapshot_with_quality(a.path()).unwrap();
+    assert!(back == snapshot, "the snapshot read back differs from the one written");
+    let back_quality = back_quality.expect("the quality atlas was not read back");
+    assert!(back_quality == quality, "the quality read back differs bit for bit");
+    assert!(back_quality.psi[0].is_nan() && !back_quality.psi[1].is_nan());
+    // The plain reader reads the same file.
+    assert!(read_snapshot(a.path()).unwrap() == snapshot);
+    let b = tempfile::tempdir().unwrap();
+    write_snapshot_with_quality(b.path(), &back, Some(&back_quality)).unwrap();
+    assert_eq!(files(a.path()), files(b.path()), "a re-written snapshot with quality differs byte for byte");
+
+    // The next snapshot without quality leaves no quality atlas behind, and reads as none.
+    write_snapshot(a.path(), &snapshot).unwrap();
+    assert!(!files(a.path()).iter().any(|(n, _)| n.starts_with("quality-")));
+    assert!(!std::fs::read_to_string(a.path().join(DESCRIPTION_FILE)).unwrap().contains("quality"));
+    let (again, none) = read_snapshot_with_quality(a.path()).unwrap();
+    assert!(again == snapshot && none.is_none());
+}
+
+#[test]
+fn a_version_1_file_reads_without_quality_and_may_not_name_one() {
+    let (snapshot, quality, _) = field_with_quality();
+    let dir = tempfile::tempdir().unwrap();
+    let description = write_snapshot(dir.path(), &snapshot).unwrap();
+    let text = std::fs::read_to_string(&description).unwrap();
+    assert!(text.contains(&format!("\"format_version\": {FORMAT_VERSION}")) && FORMAT_VERSION == 2);
+    // What version 1 wrote: the same description, version 1.
+    std::fs::write(&description, text.replace("\"format_version\": 2", "\"format_version\": 1")).unwrap();
+    let (old, none) = read_snapshot_with_quality(dir.path()).unwrap();
+    assert!(old == snapshot && none.is_none());
+
+    write_snapshot_with_quality(dir.path(), &snapshot, Some(&quality)).unwrap();
+    let text = std::fs::read_to_string(&description).unwrap();
+    std::fs::write(&description, text.replace("\"format_version\": 2", "\"format_version\": 1")).unwrap();
+    let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("slf.json") && err.contains("field `quality`") && err.contains("format_version 2"), "{err}");
+}
+
+#[test]
+fn a_damaged_or_mismatched_quality_atlas_is_refused_naming_the_file_and_field() {
+    let (snapshot, quality, _) = field_with_quality();
+    let n = snapshot.vertex_count();
+    let dir = tempfile::tempdir().unwrap();
+    let description = write_snapshot_with_quality(dir.path(), &snapshot, Some(&quality)).unwrap();
+    let text = std::fs::read_to_string(&description).unwrap();
+    let (name, bytes) = files(dir.path()).into_iter().find(|(n, _)| n.starts_with("quality-")).unwrap();
+
+    // Changed on disk: its hash no longer matches.
+    let mut damaged = bytes.clone();
+    let last = damaged.len() - 1;
+    damaged[last] ^= 0x55;
+    std::fs::write(dir.path().join(&name), &damaged).unwrap();
+    let err = read_snapshot_with_quality(dir.path()).unwrap_err();
+    assert!(matches!(err, FormatError::Hash { .. }), "{err}");
+    let err = err.to_string();
+    assert!(err.contains(&name) && err.contains("field `quality`") && err.contains("hashes to"), "{err}");
+    // The plain reader refuses it too: the whole file is checked.
+    assert!(read_snapshot(dir.path()).is_err());
+    std::fs::write(dir.path().join(&name), &bytes).unwrap();
+    assert!(read_snapshot_with_quality(dir.path()).unwrap().1.unwrap() == quality);
+
+    // Another atlas named as the quality atlas (another's channels), with its true hash.
+    let d: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let vertices = d["vertices"].clone();
+    let mut edited = d.clone();
+    edited["quality"]["path"] = vertices["path"].clone();
+    edited["quality"]["sha256"] = vertices["sha256"].clone();
+    std::fs::write(&description, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
+    let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
+    let vertices_file = vertices["path"].as_str().unwrap();
+    assert!(err.contains(vertices_file) && err.contains("field `quality`") && err.contains("psi"), "{err}");
+
+    // Sized for another mesh.
+    let mut edited = d.clone();
+    edited["quality"]["elements"] = serde_json::json!(n + 1);
+    std::fs::write(&description, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
+    let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("slf.json") && err.contains("field `quality.elements`"), "{err}");
+
+    // Well-formed, hashed, and wrong: a ψ out of range, then a ψ that is not its parts'.
+    type Edit = Box<dyn Fn(&mut VertexQuality)>;
+    let edits: [(Edit, &str); 2] = [(Box::new(|q| q.psi[3] = 5.0), "vertex 3: ψ = 5"), (Box::new(|q| std::mem::swap(&mut q.psi, &mut q.psi_h)), "is not √(ψ_p² + ψ_h²)")];
+    for (edit, want) in edits {
+        let mut bad = quality.clone();
+        edit(&mut bad);
+        let channels = ["psi", "psi_p", "psi_h"].iter().zip([&bad.psi, &bad.psi_p, &bad.psi_h]).map(|(c, v)| (c.to_string(), super::atlas::Samples::F32(v.clone()))).collect();
+        let bytes = super::atlas::encode(&super::atlas::Atlas { elements: n, channels }).unwrap();
+        let sha = format!("sha256:{}", hex::encode(<sha2::Sha256 as sha2::Digest>::digest(&bytes)));
+        let bad_name = format!("quality-{}.exr", &sha[7..23]);
+        std::fs::write(dir.path().join(&bad_name), &bytes).unwrap();
+        let mut edited = d.clone();
+        edited["quality"]["path"] = serde_json::json!(bad_name);
+        edited["quality"]["sha256"] = serde_json::json!(sha);
+        std::fs::write(&description, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
+        let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
+        assert!(err.contains(&bad_name) && err.contains("field `quality`") && err.contains(want), "{err}");
+        // And the writer refuses to write it.
+        let err = write_snapshot_with_quality(tempfile::tempdir().unwrap().path(), &snapshot, Some(&bad)).unwrap_err().to_string();
+        assert!(err.contains("quality") && err.contains(want), "{err}");
+    }
+    // One value too few.
+    let mut short = quality.clone();
+    short.psi_h.pop();
+    let err = write_snapshot_with_quality(dir.path(), &snapshot, Some(&short)).unwrap_err().to_string();
+    assert!(err.contains("psi_h") && err.contains(&format!("{n} vertices")), "{err}");
 }

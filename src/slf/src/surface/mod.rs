@@ -32,7 +32,7 @@ pub use frame::LocalFrame;
 pub use geometry::SurfaceGeometry;
 pub use patches::{ring_patches, vertex_neighbours};
 pub use positioned::PositionedField;
-pub use quality::{QualityConfig, QualityTracker};
+pub use quality::{file_quality, hemisphere_directions, QualityConfig, QualityTracker};
 pub use svd_field::{SvdField, SvdFieldConfig};
 pub use view_map::{bilinear as view_map_bilinear, ViewMap};
 pub use wls_field::{PointModelConfig, WlsField};

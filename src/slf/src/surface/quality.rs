@@ -14,10 +14,20 @@
 //!
 //! A triangle's ψ is its corners' mean. A candidate view's score is the sum of ψ over
 //! the vertices that face its camera — what a new image from there would teach.
+//!
+//! The SLF file stores ψ per vertex without a view ([`QualityTracker::vertex_quality`]):
+//! `ψ_p` as it is, and `ψ̄_h`, the mean of `ψ_h(ω)` over the hemisphere's directions at
+//! least `min_cos_view` above the horizon, uniformly in solid angle (the fixed set
+//! [`hemisphere_directions`]); [`file_quality`] combines camera positions.
 
 use super::error::SlfError;
 use super::geometry::SurfaceGeometry;
 use super::VertexView;
+use crate::format::VertexQuality;
+use crate::wls::{centres, direction_from_disk, Layout};
+
+/// Rings of the concentric layout whose disk points are `ψ̄_h`'s directions.
+const HEMISPHERE_RINGS: usize = 6;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QualityConfig {
@@ -42,6 +52,42 @@ pub struct QualityTracker {
     psi_p: Vec<f64>,
     /// Per vertex, the local directions it was seen from.
     seen_from: Vec<Vec<[f64; 3]>>,
+    /// [`hemisphere_directions`] for this config.
+    hemisphere: Vec<[f64; 3]>,
+    /// Per vertex and hemisphere direction (index `vertex · directions + k`), the
+    /// largest cosine to a direction the vertex was seen from (−1: none yet).
+    nearest_cos: Vec<f64>,
+}
+
+/// The local directions (z the normal) `ψ̄_h` averages over: the points of the
+/// concentric layout of 6 rings on Lambert's equal-area disk (so each stands for about
+/// the same solid angle), lifted to the hemisphere, that are at least `min_cos_view`
+/// above the horizon — 95 for the default 0.1.
+pub fn hemisphere_directions(min_cos_view: f64) -> Vec<[f64; 3]> {
+    let points = centres(Layout::ConcentricDisk { rings: HEMISPHERE_RINGS }).expect("a fixed, valid layout");
+    points.into_iter().map(direction_from_disk).filter(|d| d[2] >= min_cos_view).collect()
+}
+
+/// The quality of the SLF summed over camera positions, as the file stores it: per
+/// vertex, `ψ_p` and `ψ̄_h` each the largest over `trackers` (one per position), and
+/// `ψ = √(ψ_p² + ψ̄_h²)` of those. The sum is only as good as its worst part: a part
+/// that has not seen a vertex leaves that part's light out there, however well the
+/// others sampled it. `None` without a tracker or when their vertex counts differ.
+pub fn file_quality<'a>(trackers: impl IntoIterator<Item = &'a QualityTracker>) -> Option<VertexQuality> {
+    let mut worst: Option<Vec<(f64, f64)>> = None;
+    for tracker in trackers {
+        let q = tracker.vertex_quality();
+        match &mut worst {
+            None => worst = Some(q),
+            Some(w) if w.len() == q.len() => {
+                for (a, b) in w.iter_mut().zip(q) {
+                    *a = (a.0.max(b.0), a.1.max(b.1));
+                }
+            }
+            Some(_) => return None,
+        }
+    }
+    worst.map(|w| VertexQuality::from_parts(w.into_iter().map(Some)))
 }
 
 impl QualityTracker {
@@ -51,7 +97,9 @@ impl QualityTracker {
             return Err(SlfError::Config(format!("quality {config:?}: smoothing in (0, 1], a positive reference angle, min_cos_view below 1")));
         }
         let n = geometry.vertex_count();
-        Ok(QualityTracker { geometry, config, psi_p: vec![1.0; n], seen_from: vec![Vec::new(); n] })
+        let hemisphere = hemisphere_directions(config.min_cos_view);
+        let nearest_cos = vec![-1.0; n * hemisphere.len()];
+        Ok(QualityTracker { geometry, config, psi_p: vec![1.0; n], seen_from: vec![Vec::new(); n], hemisphere, nearest_cos })
     }
 
     /// Take in an image's samples, with `predicted(vertex)` the field's radiance toward
@@ -76,6 +124,10 @@ impl QualityTracker {
             };
             self.psi_p[vertex] = (1.0 - a) * self.psi_p[vertex] + a * innovation;
             self.seen_from[vertex].push(dir);
+            let k = self.hemisphere.len();
+            for (best, h) in self.nearest_cos[vertex * k..][..k].iter_mut().zip(&self.hemisphere) {
+                *best = best.max(dir[0] * h[0] + dir[1] * h[1] + dir[2] * h[2]);
+            }
         }
         Ok(())
     }
@@ -87,8 +139,25 @@ impl QualityTracker {
             return None;
         }
         let nearest_cos = self.seen_from[vertex].iter().map(|s| s[0] * dir[0] + s[1] * dir[1] + s[2] * dir[2]).fold(-1.0f64, f64::max);
-        let psi_h = (nearest_cos.clamp(-1.0, 1.0).acos() / self.config.reference_angle_rad).min(1.0);
+        let psi_h = self.psi_h(nearest_cos);
         Some((self.psi_p[vertex].powi(2) + psi_h * psi_h).sqrt())
+    }
+
+    /// `ψ_h` toward a direction whose nearest sample is at cosine `nearest_cos`.
+    fn psi_h(&self, nearest_cos: f64) -> f64 {
+        (nearest_cos.clamp(-1.0, 1.0).acos() / self.config.reference_angle_rad).min(1.0)
+    }
+
+    /// Per vertex, `(ψ_p, ψ̄_h)`: what the SLF file stores (see the module's text).
+    /// Both in [0, 1]; (1, 1) for a vertex never seen.
+    pub fn vertex_quality(&self) -> Vec<(f64, f64)> {
+        let k = self.hemisphere.len();
+        (0..self.geometry.vertex_count())
+            .map(|v| {
+                let psi_h = if k == 0 { 1.0 } else { self.nearest_cos[v * k..][..k].iter().map(|c| self.psi_h(*c)).sum::<f64>() / k as f64 };
+                (self.psi_p[v], psi_h)
+            })
+            .collect()
     }
 
     /// Per triangle, its corners' mean `ψ` toward `eye_m` (0 where no corner faces it):

@@ -186,6 +186,29 @@ fn the_quality_heuristic_points_at_the_side_not_yet_seen() {
     let triangles = quality.triangle_psi(west);
     assert_eq!(triangles.len(), g.triangles.len());
     assert!(triangles.iter().any(|t| *t > 0.9));
+    // What the file stores, without a view: the east-facing vertex's ψ̄_h is the mean of
+    // its ψ_h over the hemisphere (below 1: part of it is sampled; most is not, so near
+    // it), its ψ_p as tracked; a vertex facing west was never seen: (1, 1).
+    let per_vertex = quality.vertex_quality();
+    assert_eq!(per_vertex.len(), g.vertex_count());
+    let (p, h) = per_vertex[v];
+    assert!(p < 0.5 && h > 0.2 && h < 0.95, "east vertex (ψ_p, ψ̄_h) = ({p}, {h})");
+    let west_vertex = (0..g.vertex_count()).find(|v| g.positions_m[*v][0] < -0.95).unwrap();
+    assert_eq!(per_vertex[west_vertex], (1.0, 1.0));
+    // ψ̄_h is the mean of the tracker's own ψ_h toward the hemisphere's directions.
+    let frame = g.frames[v];
+    let directions = super::hemisphere_directions(QualityConfig::default().min_cos_view);
+    let mean: f64 = directions
+        .iter()
+        .map(|d| {
+            let world: [f64; 3] = std::array::from_fn(|k| d[0] * frame.tangent[k] + d[1] * frame.bitangent[k] + d[2] * frame.normal[k]);
+            let eye: [f64; 3] = std::array::from_fn(|k| g.positions_m[v][k] + 1e3 * world[k]);
+            let psi = quality.psi(v, eye).unwrap();
+            (psi * psi - p * p).max(0.0).sqrt()
+        })
+        .sum::<f64>()
+        / directions.len() as f64;
+    assert!((mean - h).abs() < 1e-3, "ψ̄_h {h} against the mean of ψ_h over the directions {mean}");
 }
 
 #[test]
