@@ -44,18 +44,56 @@
 //! - the seed's Table 5.1: the end-to-end figure with the radius given off by −2, −1,
 //!   +1, +2 % (limb fit and reflection both use the wrong radius).
 //!
+//! **The screen flat field** (`flat_field_rel_error`, `measure_screen_flat`,
+//! `vilcap_calibrate::fit_screen_flat_field`). The same camera and sphere, frames of
+//! their own. The sphere shrinks the screen to ≈ 190 × 135 camera px (4–6 projector px
+//! per camera px, ≈ 6 mm of screen per camera px): a 9 px block of the ray grid images
+//! to ≈ 2 × 2 px, no pixel of which sees only the block. So the flat field's blocks are
+//! sized from the geometry: rows of square white blocks from the top of the on-screen
+//! projector, each row's side such that its narrowest predicted image is
+//! `FLAT_IMAGE_MIN_PX` (11) camera px across (69–93 px here), a third of a side apart,
+//! as many per row as fit wholly on the screen (52 here); lit in four phases (column
+//! and row parity: blocks lit together are two blocks apart, and a block that would
+//! still reach into another's window is not shown), each phase's frame exposed
+//! `FLAT_EXPOSURES` (4) times, one exposure setting for all (70 % of full scale at the
+//! brightest). Each block's image is predicted from the fitted dense map and the
+//! sphere's centre from its outline (`sphere_image_px`: no code frames are needed) and
+//! read in a window of its own size there (`block_signal`): found if its centroid is
+//! within `FLAT_MATCH_PX` of the prediction; its signal is the mean of its image's core
+//! (the image at half height, eroded by 3 px for the PSF and the pixel: a mirror
+//! conserves radiance, so those pixels read `F(θ) · L_s` whatever the magnification),
+//! averaged over the exposures; a core under 3 × 3 px is left out and counted. The map
+//! is `log G` as a cubic in the projector's coordinates, Fresnel-corrected per block
+//! for the sphere's chrome (`SphereMaterial { n, k }` of the twin's `MirrorSphere`,
+//! whose renderer applies the same exact conductor Fresnel per mirror cell).
+//!
+//! **Judged** against the twin's true `G` (`true_calibration().screen_flat_field`),
+//! both normalised to mean 1 over the judged pixels: every projector pixel of the map's
+//! extent (the used blocks' centres ± half a block) that the truth lights, which is
+//! `flat_field_judged_share` (≈ 93 %) of the lit screen, bounded ≥ 80 %.
+//! `flat_field_rel_error` is the RMS of the relative difference from the truth averaged
+//! over a block (the median block's square, its lit pixels) about each pixel: the
+//! screen's texture (`ScreenReflectance`: 3 mm and 21 mm cells, ±4 %) is at or below a
+//! camera pixel's footprint on the screen (≈ 6 mm) and far below a block, so no
+//! measurement through this sphere can hold it; `flat_field_texture_rel_rms` (the truth against its own block average,
+//! ≈ 1.7 %) is that floor, and `flat_field_rel_error_pixel` the difference pixel by
+//! pixel (≈ the floor: the texture is all of it). `flat_field_rel_error_uncorrected`:
+//! the same blocks without the Fresnel correction (this rig's blocks meet the sphere
+//! within 30°, where chrome's `F` changes by 0.2 %).
+//!
 //! **Shared.** `sphere_rig` (any rig's world, the sphere at a point, the camera at a
-//! place) and `measure_sphere` (the frames, the outline fit and the ray fit onto a given
-//! plane) use nothing of the truth: the wizard's sphere step runs them on its rig.
+//! place), `measure_sphere` (the frames, the outline fit and the ray fit onto a given
+//! plane), `measure_limb` and `measure_screen_flat` use nothing of the truth: the
+//! wizard's sphere and screen-flat-field steps run them on their rig.
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use nalgebra::{Isometry3, Point2, Point3, UnitQuaternion, Vector3};
 use std::time::Instant;
 use vilcap_calibrate::{
-    block_frame_bits, block_lit_in_frame, calibrate_sphere_rays, decode_blocks, find_blobs, fit_sphere_limb, BlobConfig, BlockObservation, LimbConfig, MonoImage, SphereLimbFit, SphereRayConfig, SphereRayFit,
-    SphereRayInput,
+    block_frame_bits, block_lit_in_frame, block_signal, calibrate_sphere_rays, decode_blocks, find_blobs, fit_screen_flat_field, fit_sphere_limb, sphere_image_px, BlobConfig, BlockCoreConfig, BlockObservation,
+    FlatBlock, LimbConfig, MonoImage, ScreenFlatConfig, ScreenFlatFit, ScreenFlatInput, SphereLimbFit, SphereMaterial, SphereRayConfig, SphereRayFit, SphereRayInput, MIN_CORE_PIXELS,
 };
-use vilcap_scene::calibration::{CameraIntrinsics, ScreenGeometry};
+use vilcap_scene::calibration::{CameraIntrinsics, FlatField, ScreenGeometry};
 use vilcap_twin::geometry::Camera;
 use vilcap_twin::hash::splitmix64;
 use vilcap_twin::rig::{conductor_fresnel, DriveFrame, MirrorSphere, PreparedRig, RigCamera, RigRenderOptions, RigWorld, TruthOptions};
@@ -127,6 +165,11 @@ impl SphereRig {
     pub fn projector_px(&self) -> [u32; 2] {
         let fp = self.rig.footprints();
         [fp.width_px, fp.height_px]
+    }
+    /// Whether projector pixel (x, y) lands on the screen (what a person sees of the
+    /// projector's image; no calibration).
+    pub fn lands_on_screen(&self, x: u32, y: u32) -> bool {
+        self.rig.footprints().at(x, y).is_some()
     }
 }
 
@@ -272,6 +315,34 @@ fn gaussian_blur(img: &[f64], w: usize, h: usize, sigma: f64) -> Vec<f64> {
     pass(&pass(img, true), false)
 }
 
+/// The calibration camera cut to the square ± `fraction` of the disc's radius about
+/// its centre, with the sphere's mirror terms precomputed (PSF σ 1 px, 4 × 4 cells).
+struct RoiRender {
+    rig: std::sync::Arc<PreparedRig>,
+    cache: vilcap_twin::rig::OwnedPoseCache,
+    origin: [u32; 2],
+    size: [u32; 2],
+}
+
+fn roi_render(s: &SphereRig, fraction: f64, threads: usize) -> Result<RoiRender, String> {
+    let cam = &s.camera;
+    let centre_px = cam.project([s.o.x, s.o.y, s.o.z]).ok_or("the sphere is behind the camera")?;
+    let half = (fraction * DISC_RADIUS_PX).ceil() as i64;
+    let origin = [(centre_px[0].round() as i64 - half).max(0) as u32, (centre_px[1].round() as i64 - half).max(0) as u32];
+    let size = [(2 * half + 1) as u32, (2 * half + 1) as u32];
+    roi_render_at(s, origin, size, threads)
+}
+
+/// The calibration camera cut to [origin, origin + size) (module doc's renderer).
+fn roi_render_at(s: &SphereRig, origin: [u32; 2], size: [u32; 2], threads: usize) -> Result<RoiRender, String> {
+    let mut world = s.rig.world().clone();
+    world.cameras[0].pinhole = roi_camera(&s.camera, origin, size)?;
+    let rig = std::sync::Arc::new(PreparedRig::new(world).map_err(|e| e.to_string())?);
+    let options = RigRenderOptions { psf_sigma_px: Some(1.0), mirror_cells_per_axis: 4, threads: threads.max(1), ..RigRenderOptions::default() };
+    let cache = rig.prepare_pose_owned(0, &Isometry3::identity(), &options).map_err(|e| e.to_string())?;
+    Ok(RoiRender { rig, cache, origin, size })
+}
+
 struct Measured {
     blocks: Vec<BlockObservation>,
     blobs_all_lit: usize,
@@ -282,16 +353,7 @@ struct Measured {
 /// The block frames rendered, exposed and reduced to named centroids.
 fn measure_blocks(s: &SphereRig, centres: &[[u32; 2]], seed: u64, threads: usize) -> Result<Measured, String> {
     let started = Instant::now();
-    let cam = &s.camera;
-    let centre_px = cam.project([s.o.x, s.o.y, s.o.z]).ok_or("the sphere is behind the camera")?;
-    let half = (0.62 * DISC_RADIUS_PX).ceil() as i64;
-    let origin = [(centre_px[0].round() as i64 - half).max(0) as u32, (centre_px[1].round() as i64 - half).max(0) as u32];
-    let size = [(2 * half + 1) as u32, (2 * half + 1) as u32];
-    let mut world = s.rig.world().clone();
-    world.cameras[0].pinhole = roi_camera(cam, origin, size)?;
-    let rig = PreparedRig::new(world).map_err(|e| e.to_string())?;
-    let options = RigRenderOptions { psf_sigma_px: Some(1.0), mirror_cells_per_axis: 4, threads: threads.max(1), ..RigRenderOptions::default() };
-    let cache = rig.prepare_pose(0, &Isometry3::identity(), &options).map_err(|e| e.to_string())?;
+    let RoiRender { rig, cache, origin, size } = roi_render(s, 0.62, threads)?;
     let [pw, ph] = s.projector_px();
     let n = centres.len();
     let bits = block_frame_bits(n);
@@ -378,8 +440,7 @@ pub fn ray_input(s: &SphereRig, blocks: &[BlockObservation], centre: Point3<f64>
 pub fn measure_sphere(s: &SphereRig, world_from_plane: &Isometry3<f64>, radius_m: f64, seed: u64, threads: usize) -> Result<SphereMeasurement, String> {
     let centres = grid_blocks(&s.rig)?;
     let m = measure_blocks(s, &centres, seed, threads)?;
-    let limb = limb_image(s, splitmix64(seed ^ 0x11B), threads)?;
-    let limb_fit = fit_sphere_limb(&limb, &s.intrinsics(), radius_m, &LimbConfig::default()).map_err(|e| e.to_string())?;
+    let (limb, limb_fit) = measure_limb(s, radius_m, seed, threads)?;
     let fit = calibrate_sphere_rays(&ray_input(s, &m.blocks, limb_fit.centre_world_m, radius_m, *world_from_plane)).map_err(|e| e.to_string())?;
     Ok(SphereMeasurement {
         blocks: m.blocks,
@@ -391,6 +452,323 @@ pub fn measure_sphere(s: &SphereRig, world_from_plane: &Isometry3<f64>, radius_m
         limb_fit,
         fit,
         render_secs: m.render_secs,
+    })
+}
+
+/// The outline image of `s`'s sphere (module doc; noise from `seed`, as
+/// `measure_sphere` draws it) and the sphere's centre from it with `radius_m` known.
+pub fn measure_limb(s: &SphereRig, radius_m: f64, seed: u64, threads: usize) -> Result<(MonoImage, SphereLimbFit), String> {
+    let limb = limb_image(s, splitmix64(seed ^ 0x11B), threads)?;
+    let limb_fit = fit_sphere_limb(&limb, &s.intrinsics(), radius_m, &LimbConfig::default()).map_err(|e| e.to_string())?;
+    Ok((limb, limb_fit))
+}
+
+/// The screen flat field's blocks (module doc): squares sized row by row from the
+/// geometry so that the narrowest block image of the row is `FLAT_IMAGE_MIN_PX`
+/// across, a third of a block apart, over the projector's on-screen part (each block
+/// wholly on the screen), lit in `FLAT_PHASES` phases (column and row parity), each
+/// phase's frame exposed `FLAT_EXPOSURES` times.
+pub const FLAT_IMAGE_MIN_PX: f64 = 11.0;
+pub const FLAT_EXPOSURES: usize = 4;
+pub const FLAT_PHASES: usize = 4;
+/// A block is found when its image's centroid is this near where it was predicted.
+pub const FLAT_MATCH_PX: f64 = 3.0;
+/// Mixed into the flat frames' noise seeds (apart from the ray frames').
+const FLAT_SEED_SALT: u64 = 0xF1A7_F1E1D;
+
+/// One flat-field block as shown.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlatCell {
+    pub centre_px: [u32; 2],
+    /// Its side, projector px (odd: it has a centre pixel).
+    pub block_px: u32,
+    pub phase: usize,
+    /// Where the geometry puts its image's centre, camera px.
+    pub predicted_px: [f64; 2],
+    /// Half the predicted image's extent along the camera's x and y, px.
+    pub half_extent_px: [f64; 2],
+    /// The window its image is measured in (half-size, camera px): the image, its PSF
+    /// skirt (3 px), a clear ring and a pixel for the prediction.
+    pub window_px: u32,
+}
+
+/// The local map projector px → image px at (x, y) (finite differences of 8 px).
+fn local_jacobian(image_of: &dyn Fn(f64, f64) -> Option<[f64; 2]>, x: f64, y: f64) -> Option<[[f64; 2]; 2]> {
+    let d = 8.0;
+    let (a, bx, by) = (image_of(x, y)?, image_of(x + d, y)?, image_of(x, y + d)?);
+    Some([[(bx[0] - a[0]) / d, (by[0] - a[0]) / d], [(bx[1] - a[1]) / d, (by[1] - a[1]) / d]])
+}
+
+/// A block's image is a parallelogram: its narrowest width per projector px is its
+/// area over its longer side.
+fn narrowness(j: &[[f64; 2]; 2]) -> f64 {
+    let col = |c: usize| j[0][c].hypot(j[1][c]);
+    (j[0][0] * j[1][1] - j[0][1] * j[1][0]).abs() / col(0).max(col(1))
+}
+
+/// The on-screen bounding box of the projector pixels where `on` holds.
+fn on_box(w: u32, h: u32, on: &dyn Fn(u32, u32) -> bool) -> Option<[u32; 4]> {
+    let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            if on(x, y) {
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+        }
+    }
+    (x0 <= x1).then_some([x0, y0, x1, y1])
+}
+
+/// The flat blocks (module doc): rows from the top of the on-screen box, each row's
+/// block size from the narrowest image over its band (sampled every 16 px), as many
+/// blocks as fit where the whole band is on the screen, spread evenly; a block whose
+/// window would hold part of another block of its phase (or whose image would fall in
+/// another's window) is not shown.
+fn flat_cells(bbox: [u32; 4], on: &dyn Fn(u32, u32) -> bool, image_of: &dyn Fn(f64, f64) -> Option<[f64; 2]>) -> Vec<FlatCell> {
+    let [x0, _, x1, y1] = bbox;
+    let narrowest = |ya: u32, yb: u32| -> Option<f64> {
+        let ys = (ya..=yb).step_by(16).chain(std::iter::once(yb));
+        ys.flat_map(|y| (x0..=x1).step_by(16).chain(std::iter::once(x1)).map(move |x| (x, y)))
+            .filter(|(x, y)| on(*x, *y))
+            .filter_map(|(x, y)| local_jacobian(image_of, f64::from(x), f64::from(y)).map(|j| narrowness(&j)))
+            .filter(|n| *n > 0.0)
+            .reduce(f64::min)
+    };
+    let mut cells: Vec<FlatCell> = Vec::new();
+    let (mut y_top, mut row) = (bbox[1], 0usize);
+    while y_top <= y1 {
+        let mut b = 31u32;
+        for _ in 0..8 {
+            let Some(n) = narrowest(y_top, (y_top + b - 1).min(y1)) else { break };
+            let next = ((FLAT_IMAGE_MIN_PX / n).ceil() as u32) | 1;
+            if next == b {
+                break;
+            }
+            b = next;
+        }
+        if y_top + b - 1 > y1 {
+            break;
+        }
+        let half = b / 2;
+        let cy = y_top + half;
+        // Where every row of the band is on the screen.
+        let band_on = |x: u32| (y_top..y_top + b).all(|y| on(x, y));
+        let lo = (x0..=x1).find(|x| band_on(*x));
+        let hi = (x0..=x1).rev().find(|x| band_on(*x));
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            let gap = (b / 3).max(4);
+            if hi + 1 >= lo + b {
+                let span = hi + 1 - lo - b;
+                let n = span / (b + gap) + 1;
+                for i in 0..n {
+                    let cx = lo + half + if n > 1 { (span * i + (n - 1) / 2) / (n - 1) } else { span / 2 };
+                    if !(cy - half..=cy + half).all(|y| (cx - half..=cx + half).all(|x| on(x, y))) {
+                        continue;
+                    }
+                    let (Some(p), Some(j)) = (image_of(f64::from(cx), f64::from(cy)), local_jacobian(image_of, f64::from(cx), f64::from(cy))) else { continue };
+                    let h = [0.5 * f64::from(b) * (j[0][0].abs() + j[0][1].abs()), 0.5 * f64::from(b) * (j[1][0].abs() + j[1][1].abs())];
+                    let window_px = (h[0].max(h[1]) + 6.0).ceil() as u32;
+                    cells.push(FlatCell { centre_px: [cx, cy], block_px: b, phase: (i as usize % 2) + 2 * (row % 2), predicted_px: p, half_extent_px: h, window_px });
+                }
+            }
+        }
+        y_top += b + (b / 3).max(4);
+        row += 1;
+    }
+    // Blocks lit together keep out of each other's windows (box test in the image).
+    let clash = |a: &FlatCell, c: &FlatCell| {
+        let d = [(a.predicted_px[0] - c.predicted_px[0]).abs(), (a.predicted_px[1] - c.predicted_px[1]).abs()];
+        let reach = |w: &FlatCell, o: &FlatCell, k: usize| f64::from(w.window_px) + o.half_extent_px[k] + 3.0;
+        (d[0] < reach(a, c, 0) && d[1] < reach(a, c, 1)) || (d[0] < reach(c, a, 0) && d[1] < reach(c, a, 1))
+    };
+    let mut kept: Vec<FlatCell> = Vec::with_capacity(cells.len());
+    for c in cells {
+        if !kept.iter().any(|k| k.phase == c.phase && clash(k, &c)) {
+            kept.push(c);
+        }
+    }
+    kept
+}
+
+/// The drive frame lighting the cells of `phase` white.
+fn cells_frame(w: u32, h: u32, cells: &[FlatCell], phase: usize) -> DriveFrame {
+    let mut drive = vec![[0.0; 3]; (w * h) as usize];
+    for c in cells.iter().filter(|c| c.phase == phase) {
+        let half = c.block_px / 2;
+        for y in c.centre_px[1] - half..=c.centre_px[1] + half {
+            for x in c.centre_px[0] - half..=c.centre_px[0] + half {
+                drive[(y * w + x) as usize] = [1.0; 3];
+            }
+        }
+    }
+    DriveFrame::Image { width_px: w, height_px: h, drive_rgb: drive }
+}
+
+/// What the calibration camera saw of the flat-field blocks and the fit — nothing of
+/// the twin's truth.
+pub struct ScreenFlatMeasurement {
+    /// The blocks shown.
+    pub cells: Vec<FlatCell>,
+    /// The blocks found, as the fit took them.
+    pub blocks: Vec<FlatBlock>,
+    /// Frames shown (one per phase, each exposed `FLAT_EXPOSURES` times).
+    pub frames: usize,
+    /// RMS distance of the found images' centroids from where the geometry put them (px).
+    pub prediction_rms_px: f64,
+    /// The median block side, projector px.
+    pub median_block_px: u32,
+    /// Phase 0's first exposure (counts above the pedestal).
+    pub first_frame: MonoImage,
+    pub fit: ScreenFlatFit,
+    pub render_secs: f64,
+}
+
+/// The flat-field fit's input from `blocks` with the sphere at `centre` of `radius_m`
+/// and `material` (the map's extent: the blocks' centres grown by half a block of
+/// `block_px`).
+pub fn flat_input(s: &SphereRig, centre: Point3<f64>, radius_m: f64, material: SphereMaterial, blocks: &[FlatBlock], block_px: u32) -> ScreenFlatInput {
+    let [pw, ph] = s.projector_px();
+    ScreenFlatInput {
+        intrinsics: s.intrinsics(),
+        sphere_centre_world_m: centre,
+        sphere_radius_m: radius_m,
+        material,
+        blocks: blocks.to_vec(),
+        projector_width_px: pw,
+        projector_height_px: ph,
+        config: ScreenFlatConfig { extent_margin_px: f64::from(block_px / 2), ..ScreenFlatConfig::default() },
+    }
+}
+
+/// The flat-field frames of `s` (module doc): blocks over the projector pixels that
+/// land on the screen, each predicted in the image from `geometry` (the screen points
+/// `s(p)`) and the sphere at `centre` of `radius_m`, read there in its phase's frames
+/// (found if its image's centroid is within `FLAT_MATCH_PX` of the prediction), its
+/// core signal averaged over the exposures, and `G` fitted with the sphere's
+/// `material`. Noise from `seed`.
+pub fn measure_screen_flat(s: &SphereRig, geometry: &ScreenGeometry, centre: Point3<f64>, radius_m: f64, material: SphereMaterial, seed: u64, threads: usize) -> Result<ScreenFlatMeasurement, String> {
+    let started = Instant::now();
+    let [pw, ph] = s.projector_px();
+    let k = s.intrinsics();
+    let on = |x: u32, y: u32| s.lands_on_screen(x, y);
+    let bbox = on_box(pw, ph, &on).ok_or("no projector pixel lands on the screen")?;
+    let image_of = |x: f64, y: f64| geometry.screen_point_m(Point2::new(x, y)).and_then(|p| sphere_image_px(&k, &centre, radius_m, &p));
+    let cells = flat_cells(bbox, &on, &image_of);
+    if cells.is_empty() {
+        return Err("no flat-field block fits on the screen where the sphere shows it".into());
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for c in &cells {
+        let r = f64::from(c.window_px) + 4.0;
+        (lo, hi) = ([lo[0].min(c.predicted_px[0] - r), lo[1].min(c.predicted_px[1] - r)], [hi[0].max(c.predicted_px[0] + r), hi[1].max(c.predicted_px[1] + r)]);
+    }
+    let top = f64::from(CAMERA_SIZE_PX - 1);
+    let origin = [lo[0].floor().clamp(0.0, top) as u32, lo[1].floor().clamp(0.0, top) as u32];
+    let size = [hi[0].ceil().clamp(0.0, top) as u32 + 1 - origin[0], hi[1].ceil().clamp(0.0, top) as u32 + 1 - origin[1]];
+    let RoiRender { rig, cache, origin, size } = roi_render_at(s, origin, size, threads)?;
+    let mut frames = Vec::with_capacity(FLAT_PHASES);
+    for phase in 0..FLAT_PHASES {
+        let screen = rig.screen_radiance(&cells_frame(pw, ph, &cells, phase)).map_err(|e| e.to_string())?;
+        let image = cache.render_frame(&screen).map_err(|e| e.to_string())?;
+        frames.push(image.radiance_rel.iter().map(|v| v[1]).collect::<Vec<f64>>());
+    }
+    let render_secs = started.elapsed().as_secs_f64();
+    // One exposure for every frame, so every block's signal is in one unit.
+    let shot = Shot::exposing(frames.iter().flatten().copied().fold(0.0, f64::max))?;
+    let (mut blocks, mut offsets2, mut first_frame) = (Vec::new(), Vec::new(), None);
+    for (phase, frame) in frames.iter().enumerate() {
+        let images = (0..FLAT_EXPOSURES).map(|e| shot.take(size[0], size[1], origin, frame, splitmix64(seed ^ FLAT_SEED_SALT ^ ((phase as u64) << 8 | e as u64)), threads)).collect::<Result<Vec<MonoImage>, String>>()?;
+        for c in cells.iter().filter(|c| c.phase == phase) {
+            let config = BlockCoreConfig { window_radius_px: c.window_px, ..BlockCoreConfig::default() };
+            let reads = images.iter().map(|image| block_signal(image, c.predicted_px, &config).map_err(|e| e.to_string())).collect::<Result<Vec<_>, String>>()?;
+            let Some(Some(first)) = reads.first() else { continue };
+            let off = (first.centroid_px[0] - c.predicted_px[0]).hypot(first.centroid_px[1] - c.predicted_px[1]);
+            if !(first.image_pixels >= MIN_CORE_PIXELS && off <= FLAT_MATCH_PX) {
+                continue;
+            }
+            offsets2.push(off * off);
+            let (mut sum, mut weight, mut core) = (0.0, 0usize, usize::MAX);
+            for r in &reads {
+                match r {
+                    Some(b) if b.core_pixels > 0 => (sum, weight, core) = (sum + b.signal * b.core_pixels as f64, weight + b.core_pixels, core.min(b.core_pixels)),
+                    _ => core = 0,
+                }
+            }
+            let signal = if weight > 0 { sum / weight as f64 } else { f64::NAN };
+            blocks.push(FlatBlock { projector_px: c.centre_px.map(f64::from), image_px: first.centroid_px, signal, core_pixels: if core == usize::MAX { 0 } else { core } });
+        }
+        if first_frame.is_none() {
+            first_frame = images.into_iter().next();
+        }
+    }
+    let mut sides: Vec<u32> = cells.iter().map(|c| c.block_px).collect();
+    sides.sort_unstable();
+    let median_block_px = sides[sides.len() / 2];
+    let fit = fit_screen_flat_field(&flat_input(s, centre, radius_m, material, &blocks, median_block_px)).map_err(|e| e.to_string())?;
+    let prediction_rms_px = (offsets2.iter().sum::<f64>() / offsets2.len().max(1) as f64).sqrt();
+    Ok(ScreenFlatMeasurement { cells, blocks, frames: FLAT_PHASES, prediction_rms_px, median_block_px, first_frame: first_frame.ok_or("no flat frame")?, fit, render_secs })
+}
+
+/// The flat field judged against the twin's `G` (module doc).
+pub struct FlatJudged {
+    /// Against the truth averaged over a block around each pixel.
+    pub rel_error: f64,
+    /// Against the truth pixel by pixel.
+    pub rel_error_pixel: f64,
+    /// The truth against its own block average: the texture no block resolves.
+    pub texture_rel_rms: f64,
+    pub judged_pixels: usize,
+    /// Judged pixels over the projector pixels the truth lights.
+    pub judged_share: f64,
+}
+
+/// `estimate` against `truth` over the projector pixels of `extent_px` (inclusive) that
+/// the truth lights, the truth averaged over `block_px` squares (module doc).
+pub fn judge_flat(truth: &FlatField, estimate: &FlatField, extent_px: [u32; 4], block_px: u32) -> Result<FlatJudged, String> {
+    let (w, h) = (truth.map.width_px as usize, truth.map.height_px as usize);
+    let (fw, fh) = (estimate.map.width_px as usize, estimate.map.height_px as usize);
+    if (w, h) != (fw, fh) {
+        return Err(format!("the fit is {fw} × {fh} px, the truth {w} × {h}"));
+    }
+    let t: Vec<f64> = (0..w * h).map(|i| truth.gain_at((i % w) as u32, (i / w) as u32).map_or(0.0, f64::from)).collect();
+    let e: Vec<f64> = (0..w * h).map(|i| estimate.gain_at((i % w) as u32, (i / w) as u32).map_or(f64::NAN, f64::from)).collect();
+    // The truth's block mean over its lit pixels (summed-area tables).
+    let (iw, ih) = (w + 1, h + 1);
+    let (mut sum, mut cnt) = (vec![0.0f64; iw * ih], vec![0.0f64; iw * ih]);
+    for y in 0..h {
+        for x in 0..w {
+            let lit = t[y * w + x] > 0.0;
+            let k = (y + 1) * iw + x + 1;
+            sum[k] = sum[k - 1] + sum[k - iw] - sum[k - iw - 1] + if lit { t[y * w + x] } else { 0.0 };
+            cnt[k] = cnt[k - 1] + cnt[k - iw] - cnt[k - iw - 1] + if lit { 1.0 } else { 0.0 };
+        }
+    }
+    let r = (block_px / 2) as usize;
+    let block_mean = |x: usize, y: usize| {
+        let (xa, ya, xb, yb) = (x.saturating_sub(r), y.saturating_sub(r), (x + r + 1).min(w), (y + r + 1).min(h));
+        let q = |a: &[f64]| a[yb * iw + xb] - a[ya * iw + xb] - a[yb * iw + xa] + a[ya * iw + xa];
+        q(&sum) / q(&cnt)
+    };
+    let [x0, y0, x1, y1] = extent_px.map(|v| v as usize);
+    let (x1, y1) = (x1.min(w - 1), y1.min(h - 1));
+    let judged: Vec<usize> = (y0..=y1).flat_map(|y| (x0..=x1).map(move |x| y * w + x)).filter(|i| t[*i] > 0.0 && e[*i].is_finite()).collect();
+    if judged.is_empty() {
+        return Err("no judged projector pixel".into());
+    }
+    let lit = t.iter().filter(|g| **g > 0.0).count();
+    let smooth: Vec<f64> = judged.iter().map(|i| block_mean(i % w, i / w)).collect();
+    let mean = |v: &mut dyn Iterator<Item = f64>| {
+        let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+        s / n as f64
+    };
+    let (mt, ms, me) = (mean(&mut judged.iter().map(|i| t[*i])), mean(&mut smooth.iter().copied()), mean(&mut judged.iter().map(|i| e[*i])));
+    let rms = |v: &mut dyn Iterator<Item = f64>| mean(&mut v.map(|d| d * d)).sqrt();
+    Ok(FlatJudged {
+        rel_error: rms(&mut judged.iter().zip(&smooth).map(|(i, s)| (e[*i] / me) / (s / ms) - 1.0)),
+        rel_error_pixel: rms(&mut judged.iter().map(|i| (e[*i] / me) / (t[*i] / mt) - 1.0)),
+        texture_rel_rms: rms(&mut judged.iter().zip(&smooth).map(|(i, s)| (t[*i] / mt) / (s / ms) - 1.0)),
+        judged_pixels: judged.len(),
+        judged_share: judged.len() as f64 / lit as f64,
     })
 }
 
@@ -411,6 +789,17 @@ pub struct SphereCheck {
     pub residual_rms_m: f64,
     pub render_secs: f64,
     pub total_secs: f64,
+    pub flat: FlatJudged,
+    /// The same blocks fitted without the Fresnel correction, judged alike.
+    pub flat_uncorrected_rel_error: f64,
+    pub flat_fit: ScreenFlatFit,
+    pub flat_block_px: [u32; 3],
+    pub flat_blocks_shown: usize,
+    pub flat_blocks_found: usize,
+    pub flat_prediction_rms_px: f64,
+    pub flat_core_pixels_range: [usize; 2],
+    pub flat_render_secs: f64,
+    pub flat_secs: f64,
 }
 
 pub fn sphere_check(seed: u64) -> Result<SphereCheck, String> {
@@ -434,6 +823,20 @@ pub fn sphere_check(seed: u64) -> Result<SphereCheck, String> {
         Ok(ray_rms_rad(&s, &truth, &fit)?.0)
     };
     let radius_table_rms_rad = RADIUS_ERRORS_REL.iter().map(|e| Ok((*e, end_to_end(sphere.radius_m * (1.0 + e))?))).collect::<Result<Vec<_>, String>>()?;
+    let total_secs = started.elapsed().as_secs_f64();
+    // The screen flat field: its own frames, the sphere where its outline put it.
+    let flat_started = Instant::now();
+    let material = SphereMaterial { eta: sphere.eta[1], kappa: sphere.kappa[1] };
+    let fm = measure_screen_flat(&s, &fit.geometry, lf.centre_world_m, sphere.radius_m, material, seed, threads())?;
+    let true_flat = s.rig.true_calibration(&TruthOptions::default()).map_err(|e| e.to_string())?.screen_flat_field.ok_or("the twin's truth has no screen flat field")?;
+    let flat = judge_flat(&true_flat, &fm.fit.flat_field, fm.fit.extent_px, fm.median_block_px)?;
+    // The same blocks without the Fresnel correction: each signal times its F, which the
+    // fit divides out again.
+    let uncorrected: Vec<FlatBlock> = fm.blocks.iter().zip(&fm.fit.blocks).map(|(b, f)| FlatBlock { signal: if f.fresnel.is_finite() { b.signal * f.fresnel } else { b.signal }, ..*b }).collect();
+    let uncorrected_fit = fit_screen_flat_field(&flat_input(&s, lf.centre_world_m, sphere.radius_m, material, &uncorrected, fm.median_block_px)).map_err(|e| e.to_string())?;
+    let flat_uncorrected_rel_error = judge_flat(&true_flat, &uncorrected_fit.flat_field, uncorrected_fit.extent_px, fm.median_block_px)?.rel_error;
+    let cores = fm.fit.blocks.iter().filter(|b| b.outcome == vilcap_calibrate::FlatBlockOutcome::Used).map(|b| b.core_pixels);
+    let flat_core_pixels_range = cores.fold([usize::MAX, 0], |r, c| [r[0].min(c), r[1].max(c)]);
     Ok(SphereCheck {
         given_rms_rad,
         end_to_end_rms_rad,
@@ -449,7 +852,17 @@ pub fn sphere_check(seed: u64) -> Result<SphereCheck, String> {
         limb_rms_px: lf.residual_rms_rad * s.camera.fx_px,
         residual_rms_m: fit.residual_rms_m,
         render_secs: m.render_secs,
-        total_secs: started.elapsed().as_secs_f64(),
+        total_secs,
+        flat,
+        flat_uncorrected_rel_error,
+        flat_block_px: [fm.cells.iter().map(|c| c.block_px).min().unwrap_or(0), fm.median_block_px, fm.cells.iter().map(|c| c.block_px).max().unwrap_or(0)],
+        flat_blocks_shown: fm.cells.len(),
+        flat_blocks_found: fm.blocks.len(),
+        flat_prediction_rms_px: fm.prediction_rms_px,
+        flat_core_pixels_range,
+        flat_render_secs: fm.render_secs,
+        flat_fit: fm.fit,
+        flat_secs: flat_started.elapsed().as_secs_f64(),
     })
 }
 
@@ -477,10 +890,35 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("sphere_centre_error_along_sight_mm", c.centre_error_along_sight_m * 1e3, "mm", Bound::Reported, a));
         out.push(Figure::new("sphere_limb_rms_px", c.limb_rms_px, "px", Bound::Reported, a));
         out.push(Figure::new("sphere_map_residual_rms_mm", c.residual_rms_m * 1e3, "mm", Bound::Reported, a));
+        let (f, ff) = (&c.flat, &c.flat_fit);
+        out.push(Figure::new("flat_field_rel_error", f.rel_error, "ratio", Bound::AtMost(0.01), a));
+        out.push(Figure::new("flat_field_judged_share", f.judged_share, "ratio", Bound::AtLeast(0.8), a));
+        out.push(Figure::new("flat_field_rel_error_pixel", f.rel_error_pixel, "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_texture_rel_rms", f.texture_rel_rms, "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_rel_error_uncorrected", c.flat_uncorrected_rel_error, "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_judged_pixels", f.judged_pixels as f64, "px", Bound::Reported, a));
+        out.push(Figure::new("flat_field_block_min_px", f64::from(c.flat_block_px[0]), "px", Bound::Reported, a));
+        out.push(Figure::new("flat_field_block_median_px", f64::from(c.flat_block_px[1]), "px", Bound::Reported, a));
+        out.push(Figure::new("flat_field_block_max_px", f64::from(c.flat_block_px[2]), "px", Bound::Reported, a));
+        out.push(Figure::new("flat_field_blocks_shown", c.flat_blocks_shown as f64, "blocks", Bound::Reported, a));
+        out.push(Figure::new("flat_field_blocks_found", c.flat_blocks_found as f64, "blocks", Bound::Reported, a));
+        out.push(Figure::new("flat_field_blocks_used", ff.blocks_used as f64, "blocks", Bound::Reported, a));
+        out.push(Figure::new("flat_field_blocks_too_small", ff.blocks_too_small as f64, "blocks", Bound::Reported, a));
+        out.push(Figure::new("flat_field_blocks_masked", ff.blocks_masked as f64, "blocks", Bound::Reported, a));
+        out.push(Figure::new("flat_field_blocks_dropped", ff.blocks_dropped as f64, "blocks", Bound::Reported, a));
+        out.push(Figure::new("flat_field_core_pixels_min", c.flat_core_pixels_range[0] as f64, "px", Bound::Reported, a));
+        out.push(Figure::new("flat_field_fit_residual_rms", ff.residual_rms_rel, "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_prediction_rms_px", c.flat_prediction_rms_px, "px", Bound::Reported, a));
+        out.push(Figure::new("flat_field_gain_min", ff.gain_range[0], "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_gain_max", ff.gain_range[1], "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_fresnel_min", ff.fresnel_range[0], "ratio", Bound::Reported, a));
+        out.push(Figure::new("flat_field_fresnel_max", ff.fresnel_range[1], "ratio", Bound::Reported, a));
     }
     if timing {
         out.push(Figure::new("sphere_render_secs", c.render_secs, "s", Bound::Reported, Kind::Timing));
         out.push(Figure::new("sphere_bench_secs", c.total_secs, "s", Bound::Reported, Kind::Timing));
+        out.push(Figure::new("flat_field_render_secs", c.flat_render_secs, "s", Bound::Reported, Kind::Timing));
+        out.push(Figure::new("flat_field_secs", c.flat_secs, "s", Bound::Reported, Kind::Timing));
     }
     Ok(out)
 }
@@ -488,6 +926,14 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sphere the twin renders is the chrome the flat field's Fresnel correction
+    /// takes (the camera image is the green channel).
+    #[test]
+    fn the_twin_sphere_is_the_library_chrome() {
+        let sphere = MirrorSphere::chrome([0.0; 3], SPHERE_RADIUS_M);
+        assert_eq!(SphereMaterial { eta: sphere.eta[1], kappa: sphere.kappa[1] }, SphereMaterial::CHROME_GREEN);
+    }
 
     /// The whole check, printed (slow: run with `--ignored --nocapture`).
     #[test]
@@ -510,5 +956,44 @@ mod tests {
             c.render_secs,
             c.total_secs
         );
+        let f = &c.flat_fit;
+        eprintln!("flat blocks {:?} px", c.flat_block_px);
+        eprintln!(
+            "flat: err {:.5} (uncorrected {:.5}) pixel {:.5} texture {:.5} judged {} share {:.3} | used {} small {} masked {} missed {} dropped {} shown {} found {} pred {:.3}px resid {:.5} gain {:?} fresnel {:?} cores {:?} extent {:?} render {:.1}s total {:.1}s",
+            c.flat.rel_error,
+            c.flat_uncorrected_rel_error,
+            c.flat.rel_error_pixel,
+            c.flat.texture_rel_rms,
+            c.flat.judged_pixels,
+            c.flat.judged_share,
+            f.blocks_used,
+            f.blocks_too_small,
+            f.blocks_masked,
+            f.blocks_missed,
+            f.blocks_dropped,
+            c.flat_blocks_shown,
+            c.flat_blocks_found,
+            c.flat_prediction_rms_px,
+            f.residual_rms_rel,
+            f.gain_range,
+            f.fresnel_range,
+            c.flat_core_pixels_range,
+            f.extent_px,
+            c.flat_render_secs,
+            c.flat_secs
+        );
+        for b in &f.blocks {
+            eprintln!(
+                "  {:?} img {:?} core {} {:?} inc {:.1} F {:.4} L {:.2} res {:.4}",
+                b.projector_px,
+                b.image_px.map(|v| v.round()),
+                b.core_pixels,
+                b.outcome,
+                b.incidence_rad.to_degrees(),
+                b.fresnel,
+                b.radiance,
+                b.residual_rel
+            );
+        }
     }
 }

@@ -6,11 +6,10 @@ use crate::bench::figure::{Bound, Figure, Kind};
 use crate::wizard::step::{Apply, Preview};
 use vilcap_scene::calibration::RegionScales;
 
-/// Fails its check on attempt 0 when the step's params say `fail_first = true`, always
-/// when `fail_always = true`; fills `region_scales` with its attempt number.
+/// Fails its check on attempt 0 when the steps file's seed is `FAIL_FIRST`, always when
+/// it is `FAIL_ALWAYS`; fills `region_scales` with its attempt number.
 fn synthetic(step: StepId, ctx: &StepContext) -> Result<StepOutcome, String> {
-    let flag = |k: &str| ctx.params.get(k).and_then(toml::Value::as_bool).unwrap_or(false);
-    let fails = flag("fail_always") || (flag("fail_first") && ctx.attempt == 0);
+    let fails = ctx.seed == FAIL_ALWAYS || (ctx.seed == FAIL_FIRST && ctx.attempt == 0);
     let value = if fails { 2.0 } else { 0.5 };
     let attempt = ctx.attempt;
     let apply: Apply = Box::new(move |set| set.region_scales = Some(RegionScales { format_version: 1, scales_counts_per_sec: vec![1.0 + f64::from(attempt)] }));
@@ -66,7 +65,9 @@ fn unchanged(f: &Fixture) -> bool {
 }
 
 const ONE_STEP: &str = "format_version = 1\nsteps = [\"dark\"]\n";
-const ONE_FAILING_FIRST: &str = "format_version = 1\nsteps = [\"dark\"]\n[params.dark]\nfail_first = true\n";
+const FAIL_FIRST: u64 = 1;
+const FAIL_ALWAYS: u64 = 2;
+const ONE_FAILING_FIRST: &str = "format_version = 1\nseed = 1\nsteps = [\"dark\"]\n";
 
 #[test]
 fn a_redo_then_accept_saves_the_second_attempt_and_says_so() {
@@ -92,7 +93,7 @@ fn a_failing_step_defaults_to_redo_and_can_be_accepted_anyway() {
     assert!(said.contains("Some checks FAIL") && said.contains("fail)"), "{said}");
     assert_eq!(saved_set(&f).region_scales.unwrap().scales_counts_per_sec, vec![2.0]);
 
-    let f = fixture("format_version = 1\nsteps = [\"dark\"]\n[params.dark]\nfail_always = true\n", false);
+    let f = fixture("format_version = 1\nseed = 2\nsteps = [\"dark\"]\n", false);
     let (end, said) = converse(&f, "\nx\na\n\n");
     assert!(matches!(end, Ok(WizardEnd::Saved(_))), "{end:?}\n{said}");
     assert!(said.contains("`x`: answer a, r, s or q"), "{said}");
@@ -119,7 +120,7 @@ fn unattended_redoes_a_failing_step_and_fails_after_its_attempts() {
     assert!(matches!(end, Ok(WizardEnd::Saved(_))), "{end:?}\n{said}");
     assert!(said.contains("checks failed; redoing (2 of 3 attempts)"), "{said}");
 
-    let f = fixture("format_version = 1\nsteps = [\"dark\"]\nmax_attempts = 2\n[params.dark]\nfail_always = true\n", true);
+    let f = fixture("format_version = 1\nseed = 2\nsteps = [\"dark\"]\nmax_attempts = 2\n", true);
     let (end, said) = converse(&f, "");
     match end {
         Err(e @ WizardError::StepFailed { attempts: 2, .. }) => assert!(e.to_string().contains("synthetic_rms_px: 2 px (bound ≤ 1 px, fail)"), "{e}"),

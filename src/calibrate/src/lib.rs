@@ -34,6 +34,11 @@
 //!   thresholds ([`find_blobs`]), named by a binary code over frames ([`decode_blocks`]),
 //!   the sphere's pose from its outline ([`fit_sphere_limb`]), reflected lines met with
 //!   the screen plane, a smooth map, the rim masked past 75° incidence.
+//! - [`fit_screen_flat_field`]: the screen's flat field `G(p)` through the same sphere:
+//!   each block's image core ([`block_signal`]: a mirror conserves radiance; under
+//!   3 × 3 px it is left out) divided by the sphere's Fresnel reflectance at its
+//!   incidence ([`SphereMaterial`]), `log G` a smooth polynomial over the projector;
+//!   [`sphere_image_px`] says where a screen point's reflection will be seen.
 //! - [`read_opencv_yaml`] / [`write_opencv_yaml`], [`read_ros_yaml`] / [`write_ros_yaml`]:
 //!   camera intrinsics as OpenCV FileStorage YAML (through OpenCV) and ROS `camera_info`
 //!   YAML, accepting only the keys those tools write.
@@ -84,6 +89,10 @@ pub use projection::{projection_error, projection_error_up_to_rotation, Projecti
 pub use sphere::{
     block_frame_bits, block_lit_in_frame, calibrate_sphere_rays, decode_blocks, find_blobs, fit_sphere_limb, limb_points, Blob, BlobConfig, BlockObservation, BlockOutcome, BlockRay, DecodedBlock, DenseModel,
     LimbConfig, MonoImage, SphereLimbFit, SphereRayConfig, SphereRayFit, SphereRayInput, DEFAULT_MAX_INCIDENCE_RAD, SPHERE_OUTLIER_FLOOR_M,
+};
+pub use sphere::{
+    block_signal, fit_screen_flat_field, flat_terms, fresnel_reflectance, sphere_image_px, BlockCoreConfig, BlockSignal, FlatBlock, FlatBlockFit, FlatBlockOutcome, ScreenFlatConfig, ScreenFlatFit, ScreenFlatInput,
+    SphereMaterial, MIN_CORE_PIXELS,
 };
 pub use screen::{calibrate_planar_screen, PlanarScreenFit, PlanarScreenInput, PlaneResidual, ProjectedPoint, MIN_FOLD_ANGLE_RAD, MIN_SCREEN_POINTS_PER_PLANE, OUTLIER_FACTOR, OUTLIER_FLOOR_M};
 

@@ -42,11 +42,16 @@
 
 mod blobs;
 mod dense;
+mod flat;
 mod limb;
 mod reflect;
 
 pub use blobs::{block_frame_bits, block_lit_in_frame, decode_blocks, find_blobs, Blob, BlobConfig, DecodedBlock, MonoImage};
 pub use dense::DenseModel;
+pub use flat::{
+    block_signal, fit_screen_flat_field, flat_terms, fresnel_reflectance, sphere_image_px, BlockCoreConfig, BlockSignal, FlatBlock, FlatBlockFit, FlatBlockOutcome, ScreenFlatConfig, ScreenFlatFit, ScreenFlatInput,
+    SphereMaterial, MIN_CORE_PIXELS,
+};
 pub use limb::{fit_sphere_limb, limb_points, LimbConfig, SphereLimbFit};
 
 use crate::error::CalibrateError;
