@@ -252,6 +252,7 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     out.extend(crate::bench::calibration_colour::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_screen::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_sphere::figures(accuracy, timing)?);
+    out.extend(crate::bench::calibration_chain::figures(accuracy, timing)?);
     if timing {
         out.push(Figure::new("intrinsics_fit_secs", c.fit_secs, "s", Bound::Reported, Kind::Timing));
     }

@@ -120,7 +120,7 @@ fn threads() -> usize {
 
 /// The sphere in a rig's world and the calibration camera that sees it.
 pub struct SphereRig {
-    rig: PreparedRig,
+    pub(crate) rig: PreparedRig,
     o: Point3<f64>,
     /// The full calibration camera (its model is given to the fit).
     camera: Camera,
@@ -379,8 +379,14 @@ fn measure_blocks(s: &SphereRig, centres: &[[u32; 2]], seed: u64, threads: usize
 
 /// RMS ray error from `o` over the judged pixels (module doc).
 fn ray_rms_rad(s: &SphereRig, truth: &ScreenGeometry, fit: &SphereRayFit) -> Result<(f64, usize), String> {
+    ray_rms_rad_of(s, truth, &fit.geometry, fit.extent_px)
+}
+
+/// RMS angle at the object's centre between the rays to `estimate`'s and `truth`'s
+/// screen points, over the lit projector pixels of `extent_px` on a grid; and how many.
+pub fn ray_rms_rad_of(s: &SphereRig, truth: &ScreenGeometry, estimate: &ScreenGeometry, extent_px: [u32; 4]) -> Result<(f64, usize), String> {
     let fp = s.rig.footprints();
-    let [x0, y0, x1, y1] = fit.extent_px;
+    let [x0, y0, x1, y1] = extent_px;
     let (mut sum2, mut n) = (0.0, 0usize);
     for y in (y0..=y1).step_by(GRID_PX as usize) {
         for x in (x0..=x1).step_by(GRID_PX as usize) {
@@ -389,7 +395,7 @@ fn ray_rms_rad(s: &SphereRig, truth: &ScreenGeometry, fit: &SphereRayFit) -> Res
             }
             let p = Point2::new(f64::from(x), f64::from(y));
             let t = truth.screen_point_m(p).ok_or_else(|| format!("the truth has no point for ({x}, {y})"))?;
-            let e = fit.geometry.screen_point_m(p).ok_or_else(|| format!("the fit has no point for ({x}, {y})"))?;
+            let e = estimate.screen_point_m(p).ok_or_else(|| format!("the fit has no point for ({x}, {y})"))?;
             let a = (e - s.o).angle(&(t - s.o));
             (sum2, n) = (sum2 + a * a, n + 1);
         }

@@ -1,6 +1,7 @@
 //! `vilcap bench <area>`: every figure an issue names, measured when the command runs.
 
 pub mod calibration;
+pub mod calibration_chain;
 pub mod calibration_colour;
 pub mod calibration_flat;
 pub mod calibration_kinematics;
