@@ -14,6 +14,8 @@ pub mod steps_response;
 pub mod steps_rig;
 pub mod steps_screen_flat;
 pub mod targets;
+#[cfg(test)]
+mod test_support;
 
 pub use step::{camera_entry, Preview, StepContext, StepId, StepOutcome, ALL_STEPS};
 

@@ -469,45 +469,12 @@ pub fn projector_colour(ctx: &StepContext) -> Result<StepOutcome, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
-    use vilcap_scene::calibration::{CalibrationSet, CalibrationSource, Provenance, RESIDUAL_UNITS};
+    use crate::wizard::test_support::{accept, check, provenance, twin};
+    use vilcap_scene::calibration::CalibrationSet;
     use vilcap_scene::LoadedRig;
 
-    fn twin() -> LoadedRig {
-        LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap()
-    }
-
-    fn provenance() -> Provenance {
-        Provenance {
-            created_utc: "2026-01-01T00:00:00Z".into(),
-            software_version: "test".into(),
-            source: CalibrationSource::Measured,
-            inputs: vec![],
-            residuals: BTreeMap::new(),
-        }
-    }
-
     fn ctx<'a>(rig: &'a LoadedRig, attempt: u32, params: &'a toml::Table, so_far: &'a CalibrationSet) -> StepContext<'a> {
-        StepContext { rig, camera: "cam0", attempt, seed: 7, params, so_far, threads: 2 }
-    }
-
-    /// Every check passes; the residuals carry a unit; the tables go into a set that
-    /// validates with the step's residuals and inputs in its provenance.
-    fn accept(outcome: &StepOutcome, set: &mut CalibrationSet) {
-        assert!(outcome.passes(), "{:?}", outcome.checks.iter().map(|f| f.to_string()).collect::<Vec<_>>());
-        for name in outcome.residuals.keys() {
-            assert!(RESIDUAL_UNITS.iter().any(|u| name.ends_with(u)), "{name}");
-        }
-        assert!(!outcome.inputs.is_empty());
-        (outcome.apply)(set);
-        let p = set.provenance.as_mut().unwrap();
-        p.residuals.extend(outcome.residuals.clone());
-        p.inputs.extend(outcome.inputs.clone());
-        set.validate().unwrap();
-    }
-
-    fn check(outcome: &StepOutcome, name: &str) -> f64 {
-        outcome.checks.iter().find(|f| f.name == name).unwrap_or_else(|| panic!("no check {name}")).value
+        crate::wizard::test_support::ctx(rig, attempt, 7, params, so_far)
     }
 
     /// Photon transfer and dark on the twin rig: tables in the set, checks passing, the

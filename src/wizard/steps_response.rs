@@ -86,20 +86,14 @@ pub fn camera_response(ctx: &StepContext) -> Result<StepOutcome, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
-    use vilcap_scene::calibration::{CalibrationSet, CalibrationSource, Provenance};
-    use vilcap_scene::LoadedRig;
+    use crate::wizard::test_support::{ctx, empty_set, twin};
 
     /// The twin's sensor is linear up to its clip: the step finds `Identity`, having
     /// swept into the clip; the table goes into the camera's entry.
     #[test]
     fn the_twins_linear_camera_gives_an_identity_response() {
-        let rig = LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
-        let provenance = Provenance { created_utc: "2026-01-01T00:00:00Z".into(), software_version: "test".into(), source: CalibrationSource::Measured, inputs: vec![], residuals: BTreeMap::new() };
-        let mut set = CalibrationSet::new(TWIN_RIG_NAME, provenance);
-        let params = toml::Table::new();
-        let ctx = StepContext { rig: &rig, camera: "cam0", attempt: 0, seed: 3, params: &params, so_far: &set, threads: 2 };
-        let outcome = camera_response(&ctx).unwrap();
+        let (rig, mut set, params) = (twin(), empty_set(), toml::Table::new());
+        let outcome = camera_response(&ctx(&rig, 0, 3, &params, &set)).unwrap();
         assert!(outcome.passes(), "{:?}", outcome.checks.iter().map(ToString::to_string).collect::<Vec<_>>());
         let deviation = outcome.checks.iter().find(|c| c.name == "camera_response_max_rel_deviation").unwrap().value;
         assert!(deviation < LINEAR_TOLERANCE_REL / 2.0, "{deviation}");

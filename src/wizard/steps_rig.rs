@@ -339,6 +339,7 @@ mod tests {
         }
     }
 
+    /// The step's residuals and inputs as a provenance (so the set validates them).
     fn provenance(outcome: &StepOutcome) -> Provenance {
         Provenance { created_utc: "2025-01-31T12:00:00Z".into(), software_version: "test".into(), source: CalibrationSource::Measured, inputs: outcome.inputs.clone(), residuals: outcome.residuals.clone() }
     }
@@ -353,8 +354,7 @@ mod tests {
     #[test]
     fn registration_and_kinematics_fill_their_tables_and_a_redo_draws_anew() {
         let rig = LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
-        let so_far =
-            CalibrationSet::new("twin", Provenance { created_utc: "2025-01-31T12:00:00Z".into(), software_version: "test".into(), source: CalibrationSource::Measured, inputs: vec![], residuals: BTreeMap::new() });
+        let so_far = crate::wizard::test_support::empty_set();
         let none = toml::Table::new();
         let few_poses: toml::Table = toml::from_str("poses = 8").unwrap();
 

@@ -163,37 +163,13 @@ pub fn screen_flat_field(ctx: &StepContext) -> Result<StepOutcome, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
     use crate::wizard::step::StepContext;
-    use vilcap_scene::calibration::{CalibrationSource, Provenance, RESIDUAL_UNITS};
+    use crate::wizard::test_support::{accept, empty_set, twin};
     use vilcap_scene::LoadedRig;
     use vilcap_twin::rig::{PreparedRig, TruthOptions};
 
-    fn twin() -> LoadedRig {
-        LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap()
-    }
-
-    fn empty_set() -> CalibrationSet {
-        CalibrationSet::new("twin", Provenance { created_utc: "2026-01-01T00:00:00Z".into(), software_version: "test".into(), source: CalibrationSource::Measured, inputs: vec![], residuals: BTreeMap::new() })
-    }
-
     fn ctx<'a>(rig: &'a LoadedRig, attempt: u32, params: &'a toml::Table, so_far: &'a CalibrationSet) -> StepContext<'a> {
-        StepContext { rig, camera: "cam0", attempt, seed: 11, params, so_far, threads: 2 }
-    }
-
-    /// Every check passes; the residuals carry a unit; the tables go into the set, which
-    /// validates with the step's residuals and inputs in its provenance.
-    fn accept(outcome: &StepOutcome, set: &mut CalibrationSet) {
-        assert!(outcome.passes(), "{:?}", outcome.checks.iter().map(|f| f.to_string()).collect::<Vec<_>>());
-        for name in outcome.residuals.keys() {
-            assert!(RESIDUAL_UNITS.iter().any(|u| name.ends_with(u)), "{name}");
-        }
-        assert!(!outcome.inputs.is_empty());
-        (outcome.apply)(set);
-        let p = set.provenance.as_mut().unwrap();
-        p.residuals.extend(outcome.residuals.clone());
-        p.inputs.extend(outcome.inputs.clone());
-        set.validate().unwrap();
+        crate::wizard::test_support::ctx(rig, attempt, 11, params, so_far)
     }
 
     /// Projector colour on few drives (its own test runs the full sweep).
