@@ -64,25 +64,26 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     let glossy = render_views(&views, VIEW_SIZE_PX, 0.1, &probe)?;
     out.extend(slf_heldout::figures_at(0.1, &probe, &views, &glossy, false, VIEW_SIZE_PX, MIN_ELEVATION_RAD)?);
 
-    // [imputation_error_ratio] is not printed yet: with the twin's masks (borrowed from
-    // partly seen vertices, ~30 % of entries hidden, mostly grazing views) the online
-    // SVD's fill gives about 1.8× the complete-data error against the 1.3×;
-    // `imputation_check` measures it for whoever takes it further.
+    out.extend(imputation_figures(&data, &a, &vertices, &cap)?);
     Ok(out)
 }
 
-/// The imputation measurement, not yet within its bound (see `figures`): masked over
-/// complete error, and the share of hidden entries.
-pub fn imputation_check() -> Result<(f64, f64), String> {
-    let (probe, _) = load_probe()?;
-    let views = hemisphere_views(TRAINING_VIEWS, MIN_ELEVATION_RAD, 0.0);
-    let data = render_views(&views, VIEW_SIZE_PX, 0.3, &probe)?;
-    let cap: Vec<usize> = (0..views.len()).filter(|j| views[*j][2] >= CAP_MIN_ELEVATION_RAD.sin()).collect();
-    let (a, vertices) = complete_rows(&data, &cap);
-    let known = borrowed_masks(&data, &vertices, &cap)?;
-    let (ratio, _, _) = imputation_ratio(&a, &known, RANK).map_err(|e| e.to_string())?;
+/// [imputation_error_ratio]: the cap patch's complete matrix (every entry known, so
+/// the truth under a mask is known too), once streamed complete and once with the
+/// twin's visibility masks borrowed from partly seen vertices (`borrowed_masks`),
+/// both through the online SVD at rank `RANK` in the same order. The error of each is
+/// `√Σ(ŷ−y)²/√Σy²` over every entry of the matrix (the known and the hidden ones alike)
+/// against the complete data; the figure is masked over complete.
+fn imputation_figures(data: &crate::bench::slf_data::ViewData, a: &DMatrix<f64>, vertices: &[usize], cap: &[usize]) -> Result<Vec<Figure>, String> {
+    let known = borrowed_masks(data, vertices, cap)?;
+    let (ratio, masked, complete) = imputation_ratio(a, &known, RANK).map_err(|e| e.to_string())?;
     let hidden = known.iter().filter(|k| !**k).count() as f64 / known.len() as f64;
-    Ok((ratio, hidden))
+    Ok(vec![
+        Figure::new("imputation_error_ratio", ratio, "ratio", Bound::AtMost(1.3), Kind::Accuracy),
+        Figure::new("imputation_masked_rel_error", masked, "ratio", Bound::Reported, Kind::Accuracy),
+        Figure::new("imputation_complete_rel_error", complete, "ratio", Bound::Reported, Kind::Accuracy),
+        Figure::new("imputation_hidden_share", hidden, "ratio", Bound::Reported, Kind::Accuracy),
+    ])
 }
 
 /// The complete rows' masks taken from vertices the twin sees only in part of the

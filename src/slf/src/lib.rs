@@ -4,7 +4,10 @@
 //! - `svd`: Brand's online SVD in `f32` with a working rank of `2r`, Gram–Schmidt twice
 //!   per update, periodic re-orthonormalisation, and imputation of missing entries
 //!   through the pseudo-inverse of the known rows (the seed's `(U₊S)⁻¹` is not an
-//!   inverse: `U₊` is not orthogonal).
+//!   inverse: `U₊` is not orthogonal); at `finish`, the kept images' hidden entries
+//!   filled again by their conditional mean under a Gaussian over the images (EM) and
+//!   the factorisation rebuilt, so rows hidden in the first images are not left to a
+//!   basis fitted without them.
 //! - `wls`: incremental weighted least squares per surface point — linear and quadratic
 //!   bases, Wendland weights, partition-of-unity evaluation normalised after
 //!   interpolation, centre layouts (grid, concentric disk, jittered), hierarchical and

@@ -49,6 +49,7 @@ impl OnlineSvd {
         }
         let sanitized: Vec<f32> = column.iter().zip(known).map(|(v, k)| if *k { *v } else { 0.0 }).collect();
         self.check_column(&sanitized)?;
+        self.keep_column(id, &sanitized, known);
         if known.iter().all(|k| *k) {
             self.update(id, &sanitized)?;
             self.drain_pending()?;
@@ -90,6 +91,7 @@ impl OnlineSvd {
     pub fn finish(&mut self) -> Result<usize, SvdError> {
         let before = self.pending.len();
         if before == 0 {
+            self.refine_imputation()?;
             return Ok(0);
         }
         if self.kept_rank() < self.config.rank {
@@ -103,6 +105,7 @@ impl OnlineSvd {
             let filled = self.fill_any(&p.column, &p.known);
             self.update(p.id, &filled)?;
         }
+        self.refine_imputation()?;
         Ok(before)
     }
 

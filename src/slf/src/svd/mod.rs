@@ -8,6 +8,7 @@
 //!
 //! - `online.rs`: the update, truncation, re-orthonormalisation, reconstruction.
 //! - `impute.rs`: columns with missing entries (occluded, saturated, masked samples).
+//! - `refine.rs`: their hidden entries filled again at `finish` from every image kept.
 //! - `batch.rs`: the batch SVD the online one is judged against.
 
 mod batch;
@@ -15,6 +16,7 @@ pub mod checks;
 mod error;
 mod impute;
 mod online;
+mod refine;
 
 #[cfg(test)]
 mod tests;

@@ -65,6 +65,9 @@ pub struct OnlineSvd {
     updates: usize,
     /// Columns with missing entries that arrived before the basis could fill them.
     pub(super) pending: Vec<super::impute::PendingColumn>,
+    /// The images as they arrived, for the re-imputation at `finish` (`None` once the
+    /// patch has too few rows per image for it, or when `V` is not tracked).
+    pub(super) kept: Option<Vec<super::refine::KeptColumn>>,
 }
 
 impl OnlineSvd {
@@ -82,6 +85,7 @@ impl OnlineSvd {
             updates_since_qr: 0,
             updates: 0,
             pending: Vec::new(),
+            kept: config.track_v.then(Vec::new),
         })
     }
 
@@ -232,6 +236,27 @@ impl OnlineSvd {
             let vv = v * vrt.transpose();
             self.v = DMatrix::from_fn(vv.nrows(), k, |r, j| vv[(r, order[j])] as f32);
         }
+    }
+
+    /// Forget every column (the re-imputation adds them again).
+    pub(super) fn reset_factorisation(&mut self) {
+        self.u = DMatrix::zeros(self.rows, 0);
+        self.s.clear();
+        self.v = DMatrix::zeros(0, 0);
+        self.column_ids.clear();
+        self.updates_since_qr = 0;
+    }
+
+    /// The column in row `row` of `V` at the whole working rank.
+    pub(super) fn reconstruct_working_row(&self, row: usize) -> Vec<f64> {
+        let mut out = vec![0.0f64; self.rows];
+        for j in 0..self.s.len() {
+            let coef = self.s[j] as f64 * self.v[(row, j)] as f64;
+            for (i, o) in out.iter_mut().enumerate() {
+                *o += self.u[(i, j)] as f64 * coef;
+            }
+        }
+        out
     }
 
     /// Column `id` as the factorisation at rank `r` gives it back: `U_r S_r V_r[id]ᵀ`.

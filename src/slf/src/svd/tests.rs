@@ -137,6 +137,27 @@ fn imputed_columns_cost_little_and_none_is_lost() {
 }
 
 #[test]
+fn rows_hidden_in_the_first_images_are_filled_again_at_finish() {
+    // Many rows per image (the re-imputation keeps them), each row hidden in a run of
+    // the first images (a sweep that starts at grazing views), fitted below the data's
+    // rank: the arrival fill extrapolates each row's basis from the views it is seen
+    // in; the refill at finish predicts it from how the other rows vary.
+    let (rows, cols, rank) = (600, 30, 4);
+    let a = patch_matrix(rows, cols, 8, 0.002, 12);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let mut known = DMatrix::from_element(rows, cols, true);
+    for i in 0..rows {
+        let hidden = rng.random_range(0..12);
+        for j in 0..hidden {
+            known[(i, j)] = false;
+        }
+    }
+    let (ratio, masked, complete) = checks::imputation_ratio(&a, &known, rank).unwrap();
+    eprintln!("refill: masked {masked}, complete {complete}, ratio {ratio}");
+    assert!(ratio <= 1.3, "masked {masked} vs complete {complete}");
+}
+
+#[test]
 fn a_stream_with_no_complete_column_bootstraps_its_basis() {
     // Four smooth terms and the constant offset: rank 5, fitted at rank 5 (a rank
     // below the data's makes the hidden block an extrapolation of what was dropped).
