@@ -4,6 +4,7 @@
 //! provenance, and the rig file pointed at its hash. Interactive on a terminal, or
 //! driven by a steps file.
 
+pub mod look;
 pub mod preview;
 pub mod save;
 pub mod session;

@@ -109,13 +109,20 @@ impl<'a, R: BufRead, W: Write> Wizard<'a, R, W> {
             self.say(&format!("[{}/{total}] {}", i + 1, step.name()))?;
             self.say(&format!("  {}", step.instructions()))?;
             if !cfg.unattended {
-                match self.ask("  Enter to start, s to skip, q to quit")?.as_deref() {
-                    None | Some("q") => return self.quit("quit before saving"),
-                    Some("s") => {
-                        self.say(&format!("  {} skipped", step.name()))?;
-                        continue 'steps;
+                let mut looks = 0usize;
+                loop {
+                    match self.ask("  Enter to start, p for a camera preview, s to skip, q to quit")?.as_deref() {
+                        None | Some("q") => return self.quit("quit before saving"),
+                        Some("s") => {
+                            self.say(&format!("  {} skipped", step.name()))?;
+                            continue 'steps;
+                        }
+                        Some("p") => {
+                            self.look(step, looks, &set)?;
+                            looks += 1;
+                        }
+                        _ => break,
                     }
-                    _ => {}
                 }
             }
             let mut attempt = 0u32;
@@ -177,6 +184,26 @@ impl<'a, R: BufRead, W: Write> Wizard<'a, R, W> {
         Ok(WizardEnd::Saved(saved))
     }
 
+    /// The live preview: the step's camera now (a fresh frame each time).
+    fn look(&mut self, step: StepId, k: usize, set: &vilcap_scene::calibration::CalibrationSet) -> Result<(), WizardError> {
+        let cfg = self.cfg;
+        let ctx = StepContext { rig: &cfg.rig, camera: &cfg.camera, attempt: 0, seed: cfg.steps.seed, params: cfg.steps.params_of(step), so_far: set, threads: cfg.threads };
+        match super::look::look(step, &ctx, k).map_err(|reason| WizardError::Step { step: step.name(), reason })? {
+            super::look::Look::Frame(p) => self.show(&p, &format!("{}-live-{}", step.name(), k + 1)),
+            super::look::Look::Nothing(why) => self.say(&format!("  no preview: {why}")),
+        }
+    }
+
+    /// A frame as a terminal thumbnail, and as a PNG beside the rig.
+    fn show(&mut self, p: &super::step::Preview, name: &str) -> Result<(), WizardError> {
+        let png = write_png(p, &self.cfg.work_dir.join("preview"), name).map_err(WizardError::Save)?;
+        self.say(&format!("  camera preview ({}; full frame: {}):", p.caption, png.display()))?;
+        for line in ascii_thumbnail(p, PREVIEW_COLUMNS).lines() {
+            self.say(&format!("  |{line}|"))?;
+        }
+        Ok(())
+    }
+
     fn quit(&mut self, reason: &str) -> Result<WizardEnd, WizardError> {
         self.say(&format!("{reason}: nothing saved; the rig's calibration is unchanged"))?;
         Ok(WizardEnd::NothingSaved { reason: reason.to_string() })
@@ -199,12 +226,7 @@ impl<'a, R: BufRead, W: Write> Wizard<'a, R, W> {
         let outcome = (cfg.runner)(step, &ctx).map_err(|reason| WizardError::Step { step: step.name(), reason })?;
         self.say(&format!("  done in {:.1} s", started.elapsed().as_secs_f64()))?;
         if let Some(p) = &outcome.preview {
-            let name = format!("{}-{}", step.name(), attempt + 1);
-            let png = write_png(p, &cfg.work_dir.join("preview"), &name).map_err(WizardError::Save)?;
-            self.say(&format!("  camera preview ({}; full frame: {}):", p.caption, png.display()))?;
-            for line in ascii_thumbnail(p, PREVIEW_COLUMNS).lines() {
-                self.say(&format!("  |{line}|"))?;
-            }
+            self.show(p, &format!("{}-{}", step.name(), attempt + 1))?;
         }
         for c in &outcome.checks {
             self.say(&format!("  {c}"))?;

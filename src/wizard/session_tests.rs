@@ -128,3 +128,19 @@ fn unattended_redoes_a_failing_step_and_fails_after_its_attempts() {
     }
     assert!(unchanged(&f));
 }
+
+#[test]
+fn p_shows_the_camera_now_as_often_as_asked_before_the_step_starts() {
+    let f = fixture(ONE_STEP, false);
+    let (end, said) = converse(&f, "p\np\n\na\ny\n");
+    assert!(matches!(end, Ok(WizardEnd::Saved(_))), "{end:?}\n{said}");
+    assert_eq!(said.matches("camera preview (the capped lens now").count(), 2, "{said}");
+    for k in [1, 2] {
+        assert!(f.cfg.work_dir.join(format!("preview/dark-live-{k}.png")).is_file(), "live frame {k}");
+    }
+    // A step without a camera view says so and still runs.
+    let f = fixture("format_version = 1\nsteps = [\"registration\"]\n", false);
+    let (end, said) = converse(&f, "p\n\na\ny\n");
+    assert!(matches!(end, Ok(WizardEnd::Saved(_))), "{end:?}\n{said}");
+    assert!(said.contains("no preview: the registration's data come from the scanner"), "{said}");
+}

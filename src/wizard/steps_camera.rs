@@ -127,17 +127,8 @@ fn median(values: &[f64]) -> f64 {
     }
 }
 
-/// Camera intrinsics and plumb-bob distortion from `views` (default 30) views of the
-/// 6 × 5 tag36h11 board, seen through the rig camera's lens (`[world.cameras.<name>]`:
-/// focal length, principal point, k1 k2 p1 p2 k3, PSF, vignetting) and sensor.
-///
-/// Checks: the RMS reprojection residual (≤ 0.5 px), the corners' hull's share of the
-/// image (≥ 0.5), views whose RMS is over 3× the median and over 0.5 px (none; each
-/// named in the notes),
-/// the principal point's own standard deviation (≤ 1 px). The table keeps the pose
-/// (`camera_from_world`) an earlier step may have written.
-pub fn intrinsics(ctx: &StepContext) -> Result<StepOutcome, String> {
-    let views = ctx.param_usize("views", 30, MIN_VIEWS)?;
+/// The board before the rig camera's lens and sensor, as the intrinsics step sees it.
+pub(super) fn board_scene(ctx: &StepContext) -> Result<CalibrationScene, String> {
     let cam = twin_camera(ctx)?;
     let optics =
         cam.optics.ok_or_else(|| format!("rig {}: no [world.cameras.{}], so the twin has no lens to show the board through", ctx.rig.rig.name, ctx.camera))?;
@@ -166,7 +157,29 @@ pub fn intrinsics(ctx: &StepContext) -> Result<StepOutcome, String> {
         exposure_secs,
         white_photons_per_sec,
     };
-    let mut scene = CalibrationScene::with_camera(&model, ctx.step_seed(StepId::Intrinsics), ctx.threads)?;
+    CalibrationScene::with_camera(&model, ctx.step_seed(StepId::Intrinsics), ctx.threads)
+}
+
+/// What the camera sees of the board now (view `k` of the sweep): the live preview.
+pub(super) fn look_intrinsics(ctx: &StepContext, k: usize) -> Result<Preview, String> {
+    let (_, g) = board_scene(ctx)?.observe_with_image(k)?;
+    let grey = g.pixels.iter().map(|p| f32::from(*p) / 255.0).collect();
+    grey_preview(g.width, g.height, grey, format!("the board now (view {k})")).ok_or_else(|| "the board view has no pixels".to_string())
+}
+
+/// Camera intrinsics and plumb-bob distortion from `views` (default 30) views of the
+/// 6 × 5 tag36h11 board, seen through the rig camera's lens (`[world.cameras.<name>]`:
+/// focal length, principal point, k1 k2 p1 p2 k3, PSF, vignetting) and sensor.
+///
+/// Checks: the RMS reprojection residual (≤ 0.5 px), the corners' hull's share of the
+/// image (≥ 0.5), views whose RMS is over 3× the median and over 0.5 px (none; each
+/// named in the notes),
+/// the principal point's own standard deviation (≤ 1 px). The table keeps the pose
+/// (`camera_from_world`) an earlier step may have written.
+pub fn intrinsics(ctx: &StepContext) -> Result<StepOutcome, String> {
+    let views = ctx.param_usize("views", 30, MIN_VIEWS)?;
+    let (w, h) = twin_camera(ctx)?.size();
+    let mut scene = board_scene(ctx)?;
     let m = measure_intrinsics(&mut scene, views)?;
     let fit = &m.fit;
 

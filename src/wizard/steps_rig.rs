@@ -28,7 +28,7 @@ use super::step::{StepContext, StepId, StepOutcome};
 use crate::bench::calibration_kinematics::{measure_kinematics, twin_unit, TRACKED_SIGMA};
 use crate::bench::calibration_registration::measure_registration;
 use crate::bench::calibration_screen::{measure_planar_screen, screen_setup};
-use crate::bench::calibration_sphere::{measure_sphere, sphere_rig, SPHERE_RADIUS_M};
+use crate::bench::calibration_sphere::{measure_limb, measure_sphere, sphere_rig, SPHERE_RADIUS_M};
 use crate::bench::figure::{Bound, Figure, Kind};
 use crate::wizard::Preview;
 use nalgebra::{Point2, Point3};
@@ -144,6 +144,20 @@ pub fn planar_screen(ctx: &StepContext) -> Result<StepOutcome, String> {
     let preview = Some(grey_preview(&m.image, format!("the projected tags on the screen: {} of {} found", m.tags_found, m.pattern.tag_ids().count())));
     let geometry = m.fit.geometry.clone();
     Ok(StepOutcome { checks, residuals, inputs, notes, preview, apply: Box::new(move |set| set.screen = Some(geometry.clone())) })
+}
+
+/// The mirrored sphere at the object's place before the step's camera, as the sphere
+/// step sets it up; for the live preview.
+pub(super) fn look_sphere(ctx: &StepContext, k: usize) -> Result<Preview, String> {
+    let world = world_of(ctx, StepId::Sphere)?;
+    let rig_world = crate::twin_world::rig_world(&ctx.rig.rig, world, 1).map_err(|e| e.to_string())?;
+    let o_board = Point3::from(rig_world.object.as_ref().map_or([0.0; 3], |o| o.reference_point_board_m));
+    let o = world.world_from_board(0.0, 0.0) * o_board;
+    let camera = ctx.rig.rig.cameras.iter().find(|c| c.name == ctx.camera).ok_or_else(|| format!("the rig has no camera `{}`", ctx.camera))?;
+    let s = sphere_rig(rig_world, o, SPHERE_RADIUS_M, camera.position_m)?;
+    let (limb, _) = measure_limb(&s, SPHERE_RADIUS_M, splitmix64(ctx.step_seed(StepId::Sphere) ^ k as u64), ctx.threads)?;
+    let peak = limb.pixels.iter().copied().fold(0.0f32, f32::max).max(f32::MIN_POSITIVE);
+    Ok(Preview { width_px: limb.width_px, height_px: limb.height_px, grey: limb.pixels.iter().map(|v| (v / peak).clamp(0.0, 1.0)).collect(), caption: format!("the mirrored sphere now ({} × {} px around its disc)", limb.width_px, limb.height_px) })
 }
 
 pub fn sphere(ctx: &StepContext) -> Result<StepOutcome, String> {

@@ -180,6 +180,12 @@ impl Terminal {
 
     /// Wait for `text` after what was already seen; then answer `reply` (a line).
     fn expect_then(&mut self, text: &str, reply: &str) {
+        self.expect(text);
+        self.master.write_all(format!("{reply}\n").as_bytes()).unwrap();
+    }
+
+    /// Wait for `text` after what was already seen.
+    fn expect(&mut self, text: &str) {
         let start = Instant::now();
         loop {
             {
@@ -196,7 +202,6 @@ impl Terminal {
             }
             std::thread::sleep(Duration::from_millis(50));
         }
-        self.master.write_all(format!("{reply}\n").as_bytes()).unwrap();
     }
 
     fn all(&self) -> String {
@@ -213,13 +218,20 @@ fn the_wizard_driven_through_a_terminal_with_one_redo_saves_a_calibration_a_dry_
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vilcap"));
     cmd.arg("--calibration-root").arg(&root).args(["calibrate", "twin", "--steps"]).arg(&steps).env_remove("VILCAP_CRASH_AT");
     let (mut term, mut child) = Terminal::spawn(cmd);
-    term.expect_then("[1/11] intrinsics", "");
+    // A live look at the board first, then the step.
+    term.expect_then("[1/11] intrinsics", "p");
+    term.expect_then("camera preview (the board now (view 0)", "");
     // The first step is redone once, then accepted; the rest accepted as they come.
     term.expect_then("to accept, r to redo", "r");
-    term.expect_then("measuring (attempt 2)", "");
+    term.expect("measuring (attempt 2)");
     term.expect_then("to accept, r to redo", "a");
     for (i, step) in ["photon-transfer", "camera-response", "dark", "camera-flat-field", "planar-screen", "sphere", "screen-flat-field", "projector-colour", "kinematics", "registration"].iter().enumerate() {
-        term.expect_then(&format!("[{}/11] {step}", i + 2), "");
+        if *step == "sphere" {
+            term.expect_then(&format!("[{}/11] {step}", i + 2), "p");
+            term.expect_then("camera preview (the mirrored sphere now", "");
+        } else {
+            term.expect_then(&format!("[{}/11] {step}", i + 2), "");
+        }
         term.expect_then("to accept, r to redo", "");
     }
     term.expect_then("[Y/n]", "y");
