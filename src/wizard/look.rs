@@ -4,7 +4,7 @@
 //! board moves on to the sweep's next view, as a hand would move it).
 
 use super::step::{Preview, StepContext, StepId};
-use super::steps_camera::twin_camera;
+use super::steps_camera::{counts_preview, twin_camera};
 use vilcap_twin::sensor::Image;
 
 /// A frame, or why the step has none to show.
@@ -38,9 +38,7 @@ fn sensor_frame(ctx: &StepContext, step: StepId, k: usize, share: f64, caption: 
     let light = Image::filled(w, h, photons_per_sec).map_err(|e| e.to_string())?;
     let seed = vilcap_twin::hash::splitmix64(ctx.step_seed(step) ^ 0x100C ^ k as u64);
     let frame = cam.sensor.expose(&light, t, seed, ctx.threads).map_err(|e| e.to_string())?;
-    let (lo, hi) = (cam.sensor.pedestal_counts, f64::from(cam.sensor.saturation_counts()));
-    let grey = frame.samples.iter().map(|z| ((f64::from(*z) - lo) / (hi - lo)).clamp(0.0, 1.0) as f32).collect();
-    Ok(Preview { width_px: w, height_px: h, grey, caption: format!("{caption} ({} s)", t) })
+    counts_preview(&cam.sensor, (w, h), &frame.samples, format!("{caption} ({t} s)")).ok_or_else(|| "the sensor's frame is not at the camera's size".to_string())
 }
 
 #[cfg(test)]

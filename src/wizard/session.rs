@@ -184,10 +184,19 @@ impl<'a, R: BufRead, W: Write> Wizard<'a, R, W> {
         Ok(WizardEnd::Saved(saved))
     }
 
+    /// What a step runs with: the rig, the camera, the attempt, the file's seed and
+    /// parameters, the set accepted so far.
+    fn context<'s>(&self, step: StepId, attempt: u32, set: &'s vilcap_scene::calibration::CalibrationSet) -> StepContext<'s>
+    where
+        'a: 's,
+    {
+        let cfg = self.cfg;
+        StepContext { rig: &cfg.rig, camera: &cfg.camera, attempt, seed: cfg.steps.seed, params: cfg.steps.params_of(step), so_far: set, threads: cfg.threads }
+    }
+
     /// The live preview: the step's camera now (a fresh frame each time).
     fn look(&mut self, step: StepId, k: usize, set: &vilcap_scene::calibration::CalibrationSet) -> Result<(), WizardError> {
-        let cfg = self.cfg;
-        let ctx = StepContext { rig: &cfg.rig, camera: &cfg.camera, attempt: 0, seed: cfg.steps.seed, params: cfg.steps.params_of(step), so_far: set, threads: cfg.threads };
+        let ctx = self.context(step, 0, set);
         match super::look::look(step, &ctx, k).map_err(|reason| WizardError::Step { step: step.name(), reason })? {
             super::look::Look::Frame(p) => self.show(&p, &format!("{}-live-{}", step.name(), k + 1)),
             super::look::Look::Nothing(why) => self.say(&format!("  no preview: {why}")),
@@ -212,15 +221,7 @@ impl<'a, R: BufRead, W: Write> Wizard<'a, R, W> {
     /// Run the step once and show what it found.
     fn measure(&mut self, step: StepId, attempt: u32, set: &vilcap_scene::calibration::CalibrationSet) -> Result<StepOutcome, WizardError> {
         let cfg = self.cfg;
-        let ctx = StepContext {
-            rig: &cfg.rig,
-            camera: &cfg.camera,
-            attempt,
-            seed: cfg.steps.seed,
-            params: cfg.steps.params_of(step),
-            so_far: set,
-            threads: cfg.threads,
-        };
+        let ctx = self.context(step, attempt, set);
         self.say(&format!("  measuring{} ...", if attempt > 0 { format!(" (attempt {})", attempt + 1) } else { String::new() }))?;
         let started = Instant::now();
         let outcome = (cfg.runner)(step, &ctx).map_err(|reason| WizardError::Step { step: step.name(), reason })?;

@@ -144,6 +144,25 @@ pub struct Preview {
     pub caption: String,
 }
 
+impl Preview {
+    /// An 8-bit grey image (the detector's view) as 0–1.
+    pub fn from_gray(gray: &vilcap_apriltag::GrayImage, caption: String) -> Preview {
+        Preview { width_px: gray.width, height_px: gray.height, grey: gray.pixels.iter().map(|p| f32::from(*p) / 255.0).collect(), caption }
+    }
+
+    /// Linear values scaled so the brightest is 1.
+    pub fn scaled_to_peak(width_px: u32, height_px: u32, values: &[f32], caption: String) -> Preview {
+        let peak = values.iter().copied().fold(0.0f32, f32::max).max(f32::MIN_POSITIVE);
+        Preview { width_px, height_px, grey: values.iter().map(|v| (v / peak).clamp(0.0, 1.0)).collect(), caption }
+    }
+
+    /// Raw counts as grey: 0 at `pedestal_counts`, 1 at `top_counts`.
+    pub fn from_counts(width_px: u32, height_px: u32, samples: &[u16], pedestal_counts: f64, top_counts: f64, caption: String) -> Preview {
+        let grey = samples.iter().map(|z| ((f64::from(*z) - pedestal_counts) / (top_counts - pedestal_counts)).clamp(0.0, 1.0) as f32).collect();
+        Preview { width_px, height_px, grey, caption }
+    }
+}
+
 /// The tables a step's result fills, applied to the set when it is accepted.
 pub type Apply = Box<dyn Fn(&mut CalibrationSet) + Send + Sync>;
 

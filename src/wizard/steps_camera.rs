@@ -102,15 +102,9 @@ pub(super) fn twin_camera<'a>(ctx: &StepContext<'a>) -> Result<TwinCamera<'a>, S
     Ok(TwinCamera { index, spec, sensor, optics })
 }
 
-fn grey_preview(width_px: u32, height_px: u32, grey: Vec<f32>, caption: String) -> Option<Preview> {
-    (grey.len() == width_px as usize * height_px as usize).then_some(Preview { width_px, height_px, grey, caption })
-}
-
 /// Raw counts as grey: 0 at the pedestal, 1 at the ADC's top.
-fn counts_preview(sensor: &SensorModel, size: (u32, u32), samples: &[u16], caption: String) -> Option<Preview> {
-    let (lo, hi) = (sensor.pedestal_counts, f64::from(sensor.saturation_counts()));
-    let grey = samples.iter().map(|z| ((f64::from(*z) - lo) / (hi - lo)).clamp(0.0, 1.0) as f32).collect();
-    grey_preview(size.0, size.1, grey, caption)
+pub(super) fn counts_preview(sensor: &SensorModel, size: (u32, u32), samples: &[u16], caption: String) -> Option<Preview> {
+    (samples.len() == size.0 as usize * size.1 as usize).then(|| Preview::from_counts(size.0, size.1, samples, sensor.pedestal_counts, f64::from(sensor.saturation_counts()), caption))
 }
 
 fn median(values: &[f64]) -> f64 {
@@ -163,8 +157,7 @@ pub(super) fn board_scene(ctx: &StepContext) -> Result<CalibrationScene, String>
 /// What the camera sees of the board now (view `k` of the sweep): the live preview.
 pub(super) fn look_intrinsics(ctx: &StepContext, k: usize) -> Result<Preview, String> {
     let (_, g) = board_scene(ctx)?.observe_with_image(k)?;
-    let grey = g.pixels.iter().map(|p| f32::from(*p) / 255.0).collect();
-    grey_preview(g.width, g.height, grey, format!("the board now (view {k})")).ok_or_else(|| "the board view has no pixels".to_string())
+    Ok(Preview::from_gray(&g, format!("the board now (view {k})")))
 }
 
 /// Camera intrinsics and plumb-bob distortion from `views` (default 30) views of the
@@ -233,10 +226,7 @@ pub fn intrinsics(ctx: &StepContext) -> Result<StepOutcome, String> {
         m.used_views.len(),
         fit.corners_used()
     )];
-    let preview = m.first_view.as_ref().and_then(|g| {
-        let grey = g.pixels.iter().map(|p| f32::from(*p) / 255.0).collect();
-        grey_preview(g.width, g.height, grey, format!("board view 0 of {views}, as the detector read it"))
-    });
+    let preview = m.first_view.as_ref().map(|g| Preview::from_gray(g, format!("board view 0 of {views}, as the detector read it")));
     let table = est.clone();
     let name = ctx.camera.to_string();
     let apply = Box::new(move |set: &mut vilcap_scene::calibration::CalibrationSet| {

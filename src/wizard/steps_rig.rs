@@ -33,7 +33,7 @@ use crate::bench::figure::{Bound, Figure, Kind};
 use crate::wizard::Preview;
 use nalgebra::{Point2, Point3};
 use std::collections::BTreeMap;
-use vilcap_apriltag::{frame_to_gray, GrayImage};
+use vilcap_apriltag::frame_to_gray;
 use vilcap_calibrate::{BlockOutcome, ScanConfig, MIN_KINEMATICS_POSES, MIN_SCREEN_POINTS_PER_PLANE, OUTLIER_FACTOR};
 use vilcap_scene::calibration::{CalibrationSet, ScreenGeometry};
 use vilcap_twin::hash::{splitmix64, unit_from_hash};
@@ -81,9 +81,6 @@ fn known_params(ctx: &StepContext, step: StepId, keys: &[&str]) -> Result<(), St
     }
 }
 
-fn grey_preview(gray: &GrayImage, caption: String) -> Preview {
-    Preview { width_px: gray.width, height_px: gray.height, grey: gray.pixels.iter().map(|p| f32::from(*p) / 255.0).collect(), caption }
-}
 
 fn world_of<'a>(ctx: &'a StepContext, step: StepId) -> Result<&'a vilcap_scene::world::World, String> {
     ctx.rig.world.as_ref().ok_or_else(|| format!("{}: rig {} has no [world]: the twin has nothing to render (a real rig's step needs its devices)", step.name(), ctx.rig.rig.name))
@@ -141,7 +138,7 @@ pub fn planar_screen(ctx: &StepContext) -> Result<StepOutcome, String> {
         m.tags_found,
         m.points
     )];
-    let preview = Some(grey_preview(&m.image, format!("the projected tags on the screen: {} of {} found", m.tags_found, m.pattern.tag_ids().count())));
+    let preview = Some(Preview::from_gray(&m.image, format!("the projected tags on the screen: {} of {} found", m.tags_found, m.pattern.tag_ids().count())));
     let geometry = m.fit.geometry.clone();
     Ok(StepOutcome { checks, residuals, inputs, notes, preview, apply: Box::new(move |set| set.screen = Some(geometry.clone())) })
 }
@@ -156,8 +153,7 @@ pub(super) fn look_sphere(ctx: &StepContext, k: usize) -> Result<Preview, String
     let camera = ctx.rig.rig.cameras.iter().find(|c| c.name == ctx.camera).ok_or_else(|| format!("the rig has no camera `{}`", ctx.camera))?;
     let s = sphere_rig(rig_world, o, SPHERE_RADIUS_M, camera.position_m)?;
     let (limb, _) = measure_limb(&s, SPHERE_RADIUS_M, splitmix64(ctx.step_seed(StepId::Sphere) ^ k as u64), ctx.threads)?;
-    let peak = limb.pixels.iter().copied().fold(0.0f32, f32::max).max(f32::MIN_POSITIVE);
-    Ok(Preview { width_px: limb.width_px, height_px: limb.height_px, grey: limb.pixels.iter().map(|v| (v / peak).clamp(0.0, 1.0)).collect(), caption: format!("the mirrored sphere now ({} × {} px around its disc)", limb.width_px, limb.height_px) })
+    Ok(Preview::scaled_to_peak(limb.width_px, limb.height_px, &limb.pixels, format!("the mirrored sphere now ({} × {} px around its disc)", limb.width_px, limb.height_px)))
 }
 
 pub fn sphere(ctx: &StepContext) -> Result<StepOutcome, String> {
@@ -228,13 +224,7 @@ pub fn sphere(ctx: &StepContext) -> Result<StepOutcome, String> {
         }
     }
     let inputs = vec![format!("sphere: 1 limb image, {} block frames ({} blocks shown, {} decoded), radius {} mm; screen plane: {plane_source}", m.frames, m.blocks_shown, m.blocks_decoded, SPHERE_RADIUS_M * 1e3)];
-    let peak = m.limb.pixels.iter().copied().fold(0.0f32, f32::max).max(f32::MIN_POSITIVE);
-    let preview = Some(Preview {
-        width_px: m.limb.width_px,
-        height_px: m.limb.height_px,
-        grey: m.limb.pixels.iter().map(|v| (v / peak).clamp(0.0, 1.0)).collect(),
-        caption: format!("the mirrored sphere's outline ({} × {} px around its disc)", m.limb.width_px, m.limb.height_px),
-    });
+    let preview = Some(Preview::scaled_to_peak(m.limb.width_px, m.limb.height_px, &m.limb.pixels, format!("the mirrored sphere's outline ({} × {} px around its disc)", m.limb.width_px, m.limb.height_px)));
     let geometry = m.fit.geometry.clone();
     let apply = Box::new(move |set: &mut CalibrationSet| match &mut set.screen {
         Some(screen) => screen.dense_map = geometry.dense_map.clone(),
@@ -291,7 +281,7 @@ pub fn kinematics(ctx: &StepContext) -> Result<StepOutcome, String> {
     }
     let inputs = vec![format!("kinematics: {shown} poses ({pan_steps} pan × {tilt_steps} tilt over the unit's limits), the board tracked in {}", m.observations.len())];
     let preview = match &m.middle_frame {
-        Some(frame) => Some(grey_preview(&frame_to_gray(frame).map_err(|e| err(e.to_string()))?, "the tracking board at the grid's middle pose".into())),
+        Some(frame) => Some(Preview::from_gray(&frame_to_gray(frame).map_err(|e| err(e.to_string()))?, "the tracking board at the grid's middle pose".into())),
         None => None,
     };
     Ok(StepOutcome { checks, residuals, inputs, notes, preview, apply: Box::new(move |set| set.pan_tilt = Some(rig_kinematics.clone())) })

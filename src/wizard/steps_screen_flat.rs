@@ -148,13 +148,12 @@ pub fn screen_flat_field(ctx: &StepContext) -> Result<StepOutcome, String> {
         material.kappa
     ));
     let frame = &m.first_frame;
-    let peak = frame.pixels.iter().copied().fold(0.0f32, f32::max).max(f32::MIN_POSITIVE);
-    let preview = Some(Preview {
-        width_px: frame.width_px,
-        height_px: frame.height_px,
-        grey: frame.pixels.iter().map(|v| (v / peak).clamp(0.0, 1.0)).collect(),
-        caption: format!("the first of {} phases of white blocks in the sphere ({} × {} px around the screen's reflection)", m.frames, frame.width_px, frame.height_px),
-    });
+    let preview = Some(Preview::scaled_to_peak(
+        frame.width_px,
+        frame.height_px,
+        &frame.pixels,
+        format!("the first of {} phases of white blocks in the sphere ({} × {} px around the screen's reflection)", m.frames, frame.width_px, frame.height_px),
+    ));
     let table = m.fit.flat_field.clone();
     let apply = Box::new(move |set: &mut CalibrationSet| set.screen_flat_field = Some(table.clone()));
     Ok(StepOutcome { checks, residuals, inputs, notes, preview, apply })
