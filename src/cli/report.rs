@@ -29,6 +29,8 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     let mut interruptions_per_pose: BTreeMap<usize, f64> = BTreeMap::new();
     let mut planned = (0usize, 0usize, 0usize);
     let mut latencies = Vec::new();
+    // Planned frames of probe levels that had nothing to show at their pose.
+    let mut not_captured = 0usize;
     for doc in docs {
         match doc {
             Document::Start(s) => planned = (s.planned_poses, s.planned_steps, s.planned_frames),
@@ -47,7 +49,8 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
                         row.frames += 1;
                         row.saturated += saturated_pixels;
                     }
-                    EventData::PoseResult { mean_value, lamp_factor, .. } => {
+                    EventData::PoseResult { mean_value, lamp_factor, skipped_patterns, .. } => {
+                        not_captured += skipped_patterns.len();
                         row.mean_value = *mean_value;
                         row.lamp_factor = *lamp_factor;
                         row.clock_end_secs = e.timestamps.clock.secs_f64();
@@ -85,7 +88,8 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
         println!("state {:?}, exit {:?}", m.state, m.exit_status);
     }
     let frames: usize = rows.values().map(|r| r.frames).sum();
-    println!("poses {}/{}, frames {}/{}, planned steps {}", rows.len(), planned.0, frames, planned.2, planned.1);
+    let skipped = if not_captured > 0 { format!(" ({not_captured} not needed: probe levels with nothing to show at their pose)") } else { String::new() };
+    println!("poses {}/{}, frames {}/{}{skipped}, planned steps {}", rows.len(), planned.0, frames, planned.2, planned.1);
     for l in &latencies {
         println!("{l}");
     }

@@ -118,6 +118,11 @@ pub enum EventData {
         samples_sha256: String,
         /// Saturated samples of the scene (the witness card left out).
         saturated_pixels: u64,
+        /// The weight this frame entered the pose's `H` with: the pattern's, or for a
+        /// black frame scaled where probe levels were not captured (`skipped_patterns`).
+        /// Journals before it have the pattern's weight (absent: `None`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        weight: Option<f64>,
     },
     /// A grabbed frame not used: its frame code was not its pattern's (late, another
     /// code, or too weak to read), or it saturated (grabbed again at a shorter
@@ -155,6 +160,10 @@ pub enum EventData {
         /// pose with a card (1 for that pose; `None`: not corrected).
         lamp_factor: Option<f64>,
         pixels_sha256: String,
+        /// Patterns not captured at this pose: probe levels with nothing to show at its
+        /// view (engine/session/pose_patterns.rs). Absent in older journals: none.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        skipped_patterns: Vec<usize>,
     },
 }
 

@@ -33,6 +33,7 @@ pub fn frame_event(seq_num: u64, pose_index: usize, file: Option<&str>) -> Docum
             file: file.map(str::to_string),
             samples_sha256: "00".repeat(32),
             saturated_pixels: 0,
+            weight: Some(1.0),
         },
         timestamps: timestamps("2026-01-01T00:00:00.000Z"),
     })
@@ -53,6 +54,7 @@ pub fn pose_result_event(seq_num: u64, pose_index: usize, file: &str) -> Documen
             card_cell_rates_counts_per_sec: Vec::new(),
             lamp_factor: None,
             pixels_sha256: "11".repeat(32),
+            skipped_patterns: Vec::new(),
         },
         timestamps: timestamps("2026-01-01T00:00:01.000Z"),
     })

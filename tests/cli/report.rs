@@ -16,7 +16,13 @@ fn a_report_of_the_demo_dry_run_counts_every_pose_and_frame_and_writes_its_plots
     let out = vilcap_cmd(&runs, &["report", run.to_str().unwrap(), "--png", png.to_str().unwrap()]).output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("poses 12/12, frames 60/60"), "{text}");
+    // Every planned frame was grabbed, or its probe level had nothing to show there.
+    let counts = text.lines().find_map(|l| l.strip_prefix("poses 12/12, frames ")).unwrap_or_else(|| panic!("{text}"));
+    let (grabbed, rest) = counts.split_once('/').unwrap();
+    let planned: usize = rest.split([' ', ',']).next().unwrap().parse().unwrap();
+    let not_needed: usize = rest.split_once(" (").map_or(0, |(_, r)| r.split(' ').next().unwrap().parse().unwrap());
+    assert_eq!((planned, grabbed.parse::<usize>().unwrap() + not_needed), (60, 60), "{text}");
+    assert!(not_needed > 0, "the demo's level 1 is empty where the sun is not in the window: {text}");
     assert!(text.contains("session ended Done"), "{text}");
     // The session's latency measurement, and the lamp factor each pose was divided by.
     assert!(text.contains("projector latency through cam0: 33.3 ms at most over 4 trials (the plan allows 33.3 ms a show)"), "{text}");

@@ -1,7 +1,7 @@
 //! The demo dry run, end to end through the real engine on the plain simulators.
 
 use crate::support::{demo_plan, plain};
-use vilcap::records::{read_journal, Document, ExitStatus};
+use vilcap::records::{read_journal, Document, EventData, ExitStatus};
 use vilcap::runner::{start_run, RunOptions};
 
 #[test]
@@ -15,7 +15,35 @@ fn the_demo_dry_run_completes_every_pose_and_its_schedule_matches_the_plan() {
     let checkpoints = journal.docs.iter().filter(|d| matches!(d, Document::Checkpoint(_))).count();
     let frames = journal.docs.iter().filter(|d| matches!(d, Document::Event(e) if e.stream == "frames")).count();
     assert_eq!(checkpoints, plan.totals.poses);
-    assert_eq!(frames, plan.totals.frames);
+    // Every planned frame was grabbed, except those of probe levels with nothing to
+    // show at their pose, which each pose result names.
+    let skipped: usize = journal
+        .docs
+        .iter()
+        .filter_map(|d| match d {
+            Document::Event(e) => match &e.data {
+                EventData::PoseResult { skipped_patterns, .. } => Some(skipped_patterns.len()),
+                _ => None,
+            },
+            _ => None,
+        })
+        .sum();
+    assert_eq!(frames + skipped, plan.totals.frames);
+    // Each pose's frames enter H with weights that still cancel the black light.
+    for pose in 0..plan.totals.poses {
+        let sum: f64 = journal
+            .docs
+            .iter()
+            .filter_map(|d| match d {
+                Document::Event(e) if e.pose_index == pose => match &e.data {
+                    EventData::Frame { weight, .. } => Some(weight.expect("every frame says its weight")),
+                    _ => None,
+                },
+                _ => None,
+            })
+            .sum();
+        assert!(sum.abs() < 1e-9, "pose {pose}: its frames' weights sum to {sum}");
+    }
     assert!(matches!(journal.docs.last(), Some(Document::Stop(s)) if s.exit_status == ExitStatus::Done));
     // Every pose's result was written, and the simulated rig ended safe.
     for i in 0..plan.totals.poses {

@@ -13,6 +13,7 @@ impl Session {
         accumulators: BTreeMap<String, PoseAccumulator>,
         mut card_rates: BTreeMap<String, Vec<Option<f64>>>,
         mut events: Vec<EventDoc>,
+        skipped_patterns: &std::collections::BTreeSet<usize>,
     ) -> Flow<PoseEnd> {
         // Kept for the pose sink, which sees them only once they are committed.
         let mut results = Vec::new();
@@ -58,6 +59,7 @@ impl Session {
                     card_cell_rates_counts_per_sec: card_rates,
                     lamp_factor,
                     pixels_sha256: sha,
+                    skipped_patterns: skipped_patterns.iter().copied().collect(),
                 },
                 timestamps: EventTimestamps {
                     wall_utc: utc_now_string(),

@@ -23,6 +23,7 @@ pub(super) fn descriptor_frames() -> Document {
             field("file", "file", "counts"),
             field("samples_sha256", "string", "none"),
             field("saturated_pixels", "integer", "pixels"),
+            field("weight", "number", "none"),
         ],
     })
 }
@@ -38,6 +39,7 @@ pub(super) fn descriptor_poses() -> Document {
             field("valid_pixels", "integer", "pixels"),
             field("mean_value", "number", "counts_per_sec"),
             field("pixels_sha256", "string", "none"),
+            field("skipped_patterns", "array", "none"),
         ],
     })
 }

@@ -9,8 +9,29 @@ impl Session {
         let mut card_rates: BTreeMap<String, Vec<Option<f64>>> = BTreeMap::new();
         let mut events: Vec<EventDoc> = Vec::new();
         let mut shown: Option<(usize, u64)> = None;
+        // Decided once the view is known, before anything is shown; a resumed pose
+        // decides the same (the compositor is deterministic).
+        let patterns = match self.pose_patterns(rig, pose) {
+            Ok(p) => p,
+            Err(StepError::Engine(e)) => return Err(e),
+            Err(StepError::Device(e)) => return Ok(PoseEnd::Fault(format!("pose {}: {e}", pose.index))),
+            Err(StepError::Data(m)) => return Ok(PoseEnd::Fault(format!("pose {}: {m}", pose.index))),
+        };
+        if !patterns.skipped.is_empty() {
+            let names: Vec<&str> = patterns.skipped.iter().map(|i| self.plan.patterns[*i].name.as_str()).collect();
+            tracing::info!("pose {}: nothing to show at {} here: not captured", pose.index, names.join(", "));
+        }
+        // Steps of a skipped show (its exposure and grabs) are passed over, up to the
+        // next show.
+        let mut skipping = false;
         for (step_index, step) in pose.steps.iter().enumerate() {
-            match self.run_step(rig, pose, step, &mut shown, &mut accumulators, &mut card_rates, &mut events) {
+            match step {
+                Step::ShowPattern { pattern, .. } => skipping = patterns.skipped.contains(pattern),
+                Step::Expose { .. } | Step::Grab { .. } => {}
+                _ => skipping = false,
+            }
+            let result = if skipping { Ok(()) } else { self.run_step(rig, pose, step, &patterns, &mut shown, &mut accumulators, &mut card_rates, &mut events) };
+            match result {
                 Ok(()) => {}
                 Err(StepError::Engine(e)) => return Err(e),
                 Err(StepError::Device(e)) if e.is_link_loss() || e.cause() == "device-reported" => {
@@ -19,7 +40,7 @@ impl Session {
                 Err(StepError::Device(e)) => return Ok(PoseEnd::Fault(format!("pose {}: {e}", pose.index))),
                 Err(StepError::Data(m)) => return Ok(PoseEnd::Fault(format!("pose {}: {m}", pose.index))),
             }
-            if matches!(step, Step::Grab { .. }) {
+            if matches!(step, Step::Grab { .. }) && !skipping {
                 crate::crash::point("engine.mid-pose");
             }
             self.observe(Observation::StepDone { pose: pose.index, step: step_index })?;
@@ -29,7 +50,7 @@ impl Session {
                 return Ok(PoseEnd::Interrupted);
             }
             if matches!(step, Step::Checkpoint) {
-                return self.commit(rig, pose, accumulators, card_rates, events);
+                return self.commit(rig, pose, accumulators, card_rates, events, &patterns.skipped);
             }
         }
         Err(EngineError::Internal(format!("pose {} has no checkpoint step", pose.index)))
@@ -40,6 +61,7 @@ impl Session {
         rig: &mut ActiveRig,
         pose: &PlannedPose,
         step: &Step,
+        patterns: &super::pose_patterns::PosePatterns,
         shown: &mut Option<(usize, u64)>,
         accumulators: &mut BTreeMap<String, PoseAccumulator>,
         card_rates: &mut BTreeMap<String, Vec<Option<f64>>>,
@@ -67,7 +89,7 @@ impl Session {
             }
             Step::Settle { secs } => self.clock.sleep_secs(*secs),
             Step::ShowPattern { pattern, frame_code } => {
-                let frame = self.projector_frame(*pattern, *frame_code, rig.projector.resolution(), pose.view)?;
+                let frame = self.projector_frame(*pattern, *frame_code, rig.projector.resolution(), pose.view, patterns.composed(*pattern))?;
                 let presented = rig.projector.show(&frame)?;
                 if presented.frame_code != Some(*frame_code) {
                     return Err(StepError::Data(format!(
@@ -94,7 +116,7 @@ impl Session {
                 }
                 let position = rig.pan_tilt.position()?;
                 let Grabbed { frame, saturated_pixels, roi } = self.grab_checked(rig, pose, camera, *pattern, frame_code, events)?;
-                let weight = self.plan.patterns[*pattern].weight;
+                let weight = patterns.weights[*pattern];
                 let acc = accumulators
                     .entry(camera.clone())
                     .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height, self.threads));
@@ -127,6 +149,7 @@ impl Session {
                         file,
                         samples_sha256: samples_sha256(&frame.samples),
                         saturated_pixels,
+                        weight: Some(weight),
                     },
                     timestamps: EventTimestamps {
                         wall_utc: utc_now_string(),
@@ -236,19 +259,28 @@ impl Session {
             .count() as u64
     }
 
-    pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32), view: crate::plan::View) -> Result<ProjectorFrame, StepError> {
+    /// The projector frame of a show step; a probe pattern's content is the pose's
+    /// composed frame (`PosePatterns`), composed here only where it is not given.
+    pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32), view: crate::plan::View, composed: Option<Arc<[f32]>>) -> Result<ProjectorFrame, StepError> {
         let p = self.plan.patterns.get(pattern).ok_or_else(|| StepError::Data(format!("no pattern {pattern}")))?;
         let content = match (p.probe_level, &p.image_file) {
-            (Some(level), _) => {
-                let mut composer = self.composer.lock().unwrap_or_else(|e| e.into_inner());
-                let composer = composer.as_mut().ok_or_else(|| StepError::Data(format!("pattern `{}` shows the probe, but this run has no compositor", p.name)))?;
-                let drive = composer.compose(level, view, width, height).map_err(|e| StepError::Data(format!("composing pattern `{}`: {e}", p.name)))?;
-                FrameContent::Pixels(drive)
-            }
+            (Some(_), _) => FrameContent::Pixels(match composed {
+                Some(frame) => frame,
+                None => self.compose_probe(pattern, (width, height), view)?,
+            }),
             (None, None) => FrameContent::Uniform(p.drive_rgb),
             (None, Some(file)) => FrameContent::Pixels(load_pattern_image(file, p.drive_rgb, width, height).map_err(StepError::Data)?),
         };
         Ok(ProjectorFrame { frame_code, width, height, content })
+    }
+
+    /// A probe pattern's frame for a view, through the run's compositor.
+    pub(super) fn compose_probe(&self, pattern: usize, (width, height): (u32, u32), view: crate::plan::View) -> Result<Arc<[f32]>, StepError> {
+        let p = self.plan.patterns.get(pattern).ok_or_else(|| StepError::Data(format!("no pattern {pattern}")))?;
+        let level = p.probe_level.ok_or_else(|| StepError::Data(format!("pattern `{}` does not show the probe", p.name)))?;
+        let mut composer = self.composer.lock().unwrap_or_else(|e| e.into_inner());
+        let composer = composer.as_mut().ok_or_else(|| StepError::Data(format!("pattern `{}` shows the probe, but this run has no compositor", p.name)))?;
+        composer.compose(level, view, width, height).map_err(|e| StepError::Data(format!("composing pattern `{}`: {e}", p.name)))
     }
 }
 
