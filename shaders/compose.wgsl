@@ -6,7 +6,7 @@
 // the probe averaged over the pixel's solid angle |A(p)·r| / |s(p) − o_t|² (trilinear
 // over the mip chain by hand, with texel loads); q = S_l M⁻¹ C · value / G(p) in
 // projector primaries; the HDR split of q from its own level down to the frame's level
-// for the pixel's region; the drive k/255 of that level, or 0.
+// for the pixel's region; the drive k of that level, or 0.
 
 struct Params {
     // Rows of probe_from_world (xyz; w unused).
@@ -28,6 +28,10 @@ struct Params {
     region_offset: u32,
     mip_offset: u32,
     row_sr_offset: u32,
+    showable_index_offset: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -35,7 +39,8 @@ struct Params {
 @group(0) @binding(1) var<storage, read> pixels: array<vec4<f32>>;
 // Every mip level's RGBA texels, level after level.
 @group(0) @binding(2) var<storage, read> probe: array<vec4<f32>>;
-// showable: 3 × 256 f32 (ĝ_k per primary); pow10: 10^L for L = level_min − 30 …
+// showable: 3 × 256 f32 (ĝ_k per primary); showable_index: 3 × 4097 u32, per primary
+// the largest k with ĝ_k ≤ b/4096 (packing.rs, showable_index); pow10: 10^L for L = level_min − 30 …
 // level_min + 30 … laid out as index L − level_min + 30; region: 12 words per region
 // (9 f32 of S_l M⁻¹ C row by row, then the frame's level as i32 or i32 min for none,
 // two unused); mip: 3 u32 per level (offset in texels, width, height); row_sr: the
@@ -43,7 +48,10 @@ struct Params {
 @group(0) @binding(3) var<storage, read> tables: array<u32>;
 // One bit per pixel, 1 = lit (when use_mask is 1).
 @group(0) @binding(4) var<storage, read> mask: array<u32>;
-@group(0) @binding(5) var output: texture_storage_2d<rgba8unorm, write>;
+// The frame: one u32 per pixel, row 0 at the top, drive k of R, G, B in bytes 0, 1, 2.
+// (A storage buffer, not a storage texture: lavapipe's image stores cost more than the
+// rest of this shader.)
+@group(0) @binding(5) var<storage, read_write> output: array<u32>;
 
 const PI: f32 = 3.14159265358979323846;
 const NO_LEVEL: i32 = -2147483647 - 1;
@@ -60,18 +68,26 @@ fn pow10(level: i32) -> f32 {
     return table_f32(params.pow10_offset + u32(level - params.level_min + 30));
 }
 
-// The largest k with ĝ_k ≤ t: 8 halvings over 256 entries.
+const SHOWABLE_BUCKETS: u32 = 4096u;
+
+// The largest k with ĝ_k ≤ t, for t in [0, 1]: what 8 halvings over the 256 entries
+// find, searched between the bucket index's two entries around t (one or two reads
+// where the 8 halvings take 8; more only on a flat low end).
 fn floor_index(primary: u32, t: f32) -> u32 {
-    var lo = 0u;
-    var step = 128u;
+    let b = min(u32(t * f32(SHOWABLE_BUCKETS)), SHOWABLE_BUCKETS);
+    let row = params.showable_index_offset + primary * (SHOWABLE_BUCKETS + 1u);
+    var lo = tables[row + b];
+    var hi = tables[row + min(b + 1u, SHOWABLE_BUCKETS)];
     loop {
-        if step == 0u {
+        if lo >= hi {
             break;
         }
-        if showable(primary, lo + step) <= t {
-            lo = lo + step;
+        let mid = (lo + hi + 1u) / 2u;
+        if showable(primary, mid) <= t {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
         }
-        step = step / 2u;
     }
     return lo;
 }
@@ -109,32 +125,42 @@ fn split_drive(q: f32, primary: u32, level: i32) -> u32 {
     return 0u;
 }
 
-fn probe_texel(level: u32, x: i32, y: i32) -> vec3<f32> {
+// One mip level's place in `probe`: read from `tables` once per bilinear sample, not
+// per tap (each storage read costs a scalar load per lane on a software rasteriser).
+struct Mip {
+    offset: u32,
+    w: i32,
+    h: i32,
+}
+
+fn mip_level(level: u32) -> Mip {
     let base = params.mip_offset + 3u * level;
-    let offset = tables[base];
-    let w = i32(tables[base + 1u]);
-    let h = i32(tables[base + 2u]);
-    let xi = ((x % w) + w) % w;
-    let yi = clamp(y, 0, h - 1);
-    return probe[offset + u32(yi * w + xi)].xyz;
+    return Mip(tables[base], i32(tables[base + 1u]), i32(tables[base + 2u]));
+}
+
+fn probe_texel(m: Mip, x: i32, y: i32) -> vec3<f32> {
+    // Columns wrap: bilinear taps lie in [-1, w], so one add or subtract suffices, and
+    // a select is far cheaper than an integer remainder on a software rasteriser
+    // (lavapipe runs `%` lane by lane).
+    let xi = select(select(x, x - m.w, x >= m.w), x + m.w, x < 0);
+    let yi = clamp(y, 0, m.h - 1);
+    return probe[m.offset + u32(yi * m.w + xi)].xyz;
 }
 
 fn bilinear(level: u32, u: f32, v: f32) -> vec3<f32> {
-    let base = params.mip_offset + 3u * level;
-    let w = f32(tables[base + 1u]);
-    let h = f32(tables[base + 2u]);
-    let x = u * w - 0.5;
-    let y = v * h - 0.5;
+    let m = mip_level(level);
+    let x = u * f32(m.w) - 0.5;
+    let y = v * f32(m.h) - 0.5;
     let x0 = floor(x);
     let y0 = floor(y);
     let fx = x - x0;
     let fy = y - y0;
     let xi = i32(x0);
     let yi = i32(y0);
-    let a = probe_texel(level, xi, yi);
-    let b = probe_texel(level, xi + 1, yi);
-    let c = probe_texel(level, xi, yi + 1);
-    let d = probe_texel(level, xi + 1, yi + 1);
+    let a = probe_texel(m, xi, yi);
+    let b = probe_texel(m, xi + 1, yi);
+    let c = probe_texel(m, xi, yi + 1);
+    let d = probe_texel(m, xi + 1, yi + 1);
     let top = a + (b - a) * fx;
     let bottom = c + (d - c) * fx;
     return top + (bottom - top) * fy;
@@ -161,10 +187,8 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let i = id.y * params.width + id.x;
-    let here = vec2<i32>(i32(id.x), i32(id.y));
-    let black = vec4<f32>(0.0, 0.0, 0.0, 1.0);
     if params.use_mask == 1u && ((mask[i / 32u] >> (i % 32u)) & 1u) == 0u {
-        textureStore(output, here, black);
+        output[i] = 0u;
         return;
     }
     let sg = pixels[2u * i];
@@ -172,14 +196,14 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let gain = sg.w;
     // NaN compares false: off-screen pixels (s = NaN) and G = 0 show nothing.
     if !(gain > 0.0) || !(sg.x == sg.x) {
-        textureStore(output, here, black);
+        output[i] = 0u;
         return;
     }
     let region = bitcast<u32>(ar.w);
     let rbase = params.region_offset + 12u * region;
     let frame_level = bitcast<i32>(tables[rbase + 9u]);
     if frame_level == NO_LEVEL {
-        textureStore(output, here, black);
+        output[i] = 0u;
         return;
     }
     let r = sg.xyz - params.object_point.xyz;
@@ -205,13 +229,13 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let v = theta * (1.0 / PI);
     let value = sample_probe(u, v, pixel_sr);
     let inv_gain = 1.0 / gain;
-    var drive = vec3<f32>(0.0);
+    var packed = 0u;
     for (var k = 0u; k < 3u; k = k + 1u) {
         let c0 = table_f32(rbase + 3u * k);
         let c1 = table_f32(rbase + 3u * k + 1u);
         let c2 = table_f32(rbase + 3u * k + 2u);
         let q = (c0 * value.x + c1 * value.y + c2 * value.z) * inv_gain;
-        drive[k] = f32(split_drive(q, k, frame_level)) / 255.0;
+        packed = packed | (split_drive(q, k, frame_level) << (8u * k));
     }
-    textureStore(output, here, vec4<f32>(drive, 1.0));
+    output[i] = packed;
 }

@@ -12,7 +12,7 @@ pub const LEVELS: (i32, i32) = (-2, 3);
 /// Log-spaced values per decade in the split scan (plus every exact drive value).
 pub const SPLIT_SAMPLES_PER_DECADE: usize = 20_000;
 /// Frames timed for compose_ms and demux_fps.
-pub const COMPOSE_TIMING_FRAMES: u32 = 12;
+pub const COMPOSE_TIMING_FRAMES: u32 = 40;
 pub const DEMUX_TIMING_FRAMES: u32 = 300;
 
 pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {

@@ -44,7 +44,12 @@ impl GpuContext {
             label: Some("vilcap-projector"),
             required_features: wgpu::Features::empty(),
             // Conservative limits, but with the adapter's texture size so a 4K output fits.
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            // The compose shader binds five storage buffers (WebGPU's default limit is
+            // 8; the downlevel one 4): asked for up to what the adapter has.
+            required_limits: wgpu::Limits {
+                max_storage_buffers_per_shader_stage: adapter.limits().max_storage_buffers_per_shader_stage.min(8),
+                ..wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits())
+            },
             ..Default::default()
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&device_desc))

@@ -1,16 +1,15 @@
 //! Running the compose shader: static per-rig buffers (pixels), per-probe buffers (the
 //! mip chain), per-window masks, and a small per-frame upload (pose, levels).
 
-use super::packing::{pack_pixels, pack_tables};
+use super::packing::{pack_pixels, pack_region_words, pack_tables, TableOffsets};
 use crate::config::HeadlessConfig;
 use crate::error::ProjectorError;
 use crate::gpu::GpuContext;
-use crate::target::TextureReadback;
 use vilcap_illumination::compose::{ComposeSetup, FramePose, ProbeMips, ScreenPixels};
 
 const SHADER: &str = include_str!("../../../../shaders/compose.wgsl");
 const WORKGROUP: u32 = 8;
-const PARAMS_BYTES: u64 = 112;
+const PARAMS_BYTES: u64 = 128;
 
 pub struct GpuComposer {
     gpu: GpuContext,
@@ -21,10 +20,12 @@ pub struct GpuComposer {
     mask: wgpu::Buffer,
     use_mask: bool,
     probe: Option<(wgpu::Buffer, ProbeMips)>,
-    tables: Option<wgpu::Buffer>,
+    /// Written whole with the probe; per frame only its regions' words.
+    tables: Option<(wgpu::Buffer, TableOffsets)>,
     bind_group: Option<wgpu::BindGroup>,
-    output: wgpu::Texture,
-    readback: TextureReadback,
+    /// One u32 per pixel (drive R, G, B in bytes 0–2), and its read-back copy.
+    output: wgpu::Buffer,
+    readback: wgpu::Buffer,
     setup: ComposeSetup,
     width: u32,
     height: u32,
@@ -33,6 +34,11 @@ pub struct GpuComposer {
 
 fn f32_bytes(values: &[f32]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// The shader's pixels (little-endian u32, drive R, G, B in bytes 0–2) as RGB8.
+fn unpack_rgb(words: &[u8]) -> Vec<u8> {
+    words.chunks_exact(4).flat_map(|w| [w[0], w[1], w[2]]).collect()
 }
 
 fn u32_bytes(values: &[u32]) -> Vec<u8> {
@@ -72,11 +78,7 @@ impl GpuComposer {
                     wgpu::BindGroupLayoutEntry {
                         binding: 5,
                         visibility: wgpu::ShaderStages::COMPUTE,
-                        ty: wgpu::BindingType::StorageTexture {
-                            access: wgpu::StorageTextureAccess::WriteOnly,
-                            format: wgpu::TextureFormat::Rgba8Unorm,
-                            view_dimension: wgpu::TextureViewDimension::D2,
-                        },
+                        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: false }, has_dynamic_offset: false, min_binding_size: None },
                         count: None,
                     },
                 ],
@@ -95,22 +97,14 @@ impl GpuComposer {
             let pixel_words = pack_pixels(screen);
             let pixels = buffer("compose pixels", (pixel_words.len() * 16) as u64, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST);
             let mask = buffer("compose mask", (u64::from(width * height).div_ceil(32) * 4).max(4), wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST);
-            let output = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("composed frame"),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
+            let frame_bytes = u64::from(width * height) * 4;
+            let output = buffer("composed frame", frame_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+            let readback = buffer("composed frame read-back", frame_bytes, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
             let flat: Vec<f32> = pixel_words.iter().flatten().copied().collect();
             gpu.queue.write_buffer(&pixels, 0, &f32_bytes(&flat));
-            (pipeline, layout, params, pixels, mask, output)
+            (pipeline, layout, params, pixels, mask, output, readback)
         })?;
-        let (pipeline, layout, params, pixels, mask, output) = built;
-        let readback = TextureReadback::new(&device, width, height);
+        let (pipeline, layout, params, pixels, mask, output, readback) = built;
         Ok(GpuComposer {
             gpu,
             pipeline,
@@ -135,11 +129,6 @@ impl GpuComposer {
         &self.gpu.adapter_info
     }
 
-    /// The composed frame of the last [`Self::compose`].
-    pub fn texture(&self) -> &wgpu::Texture {
-        &self.output
-    }
-
     pub fn set_probe(&mut self, mips: &ProbeMips) -> Result<(), ProjectorError> {
         if mips.levels.is_empty() || mips.levels.iter().any(|l| l.width == 0 || l.height == 0 || l.rgba.len() != (l.width * l.height) as usize) {
             return Err(ProjectorError::Gpu("compose: the probe's mip chain is empty or a level is not width × height".into()));
@@ -150,17 +139,18 @@ impl GpuComposer {
         if bytes > limit {
             return Err(ProjectorError::Gpu(format!("compose: the probe's mip chain is {bytes} bytes, over this device's storage limit of {limit}; use a smaller lat-long width")));
         }
-        let (words, _) = pack_tables(&self.setup, mips, &[]);
+        let (words, at) = pack_tables(&self.setup, mips, &[]);
         let device = self.gpu.device.clone();
         let queue = self.gpu.queue.clone();
         let (probe, tables) = self.gpu.checked(|| {
             let probe = device.create_buffer(&wgpu::BufferDescriptor { label: Some("compose probe"), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
             queue.write_buffer(&probe, 0, &f32_bytes(&texels));
             let tables = device.create_buffer(&wgpu::BufferDescriptor { label: Some("compose tables"), size: (words.len() * 4) as u64, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+            queue.write_buffer(&tables, 0, &u32_bytes(&words));
             (probe, tables)
         })?;
         self.probe = Some((probe, mips.clone()));
-        self.tables = Some(tables);
+        self.tables = Some((tables, at));
         self.rebind()
     }
 
@@ -185,8 +175,7 @@ impl GpuComposer {
     }
 
     fn rebind(&mut self) -> Result<(), ProjectorError> {
-        let (Some((probe, _)), Some(tables)) = (&self.probe, &self.tables) else { return Ok(()) };
-        let view = self.output.create_view(&wgpu::TextureViewDescriptor::default());
+        let (Some((probe, _)), Some((tables, _))) = (&self.probe, &self.tables) else { return Ok(()) };
         let device = self.gpu.device.clone();
         let group = self.gpu.checked(|| {
             device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -198,7 +187,7 @@ impl GpuComposer {
                     wgpu::BindGroupEntry { binding: 2, resource: probe.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 3, resource: tables.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 4, resource: self.mask.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 5, resource: self.output.as_entire_binding() },
                 ],
             })
         })?;
@@ -206,15 +195,16 @@ impl GpuComposer {
         Ok(())
     }
 
-    /// Compose one frame into [`Self::texture`]: region `l` shows `frame_levels[l]`.
+    /// Compose one frame on the device (read it with [`Self::compose_rgb`]): region `l`
+    /// shows `frame_levels[l]`.
     pub fn compose(&mut self, pose: &FramePose, frame_levels: &[Option<i32>]) -> Result<(), ProjectorError> {
-        let (Some((_, mips)), Some(tables), Some(group)) = (&self.probe, &self.tables, &self.bind_group) else {
+        let (Some((_, mips)), Some((tables, at)), Some(group)) = (&self.probe, &self.tables, &self.bind_group) else {
             return Err(ProjectorError::Gpu("compose: no probe set".into()));
         };
         if frame_levels.len() != self.setup.regions.len() {
             return Err(ProjectorError::Gpu(format!("compose: {} frame levels for {} regions", frame_levels.len(), self.setup.regions.len())));
         }
-        let (words, at) = pack_tables(&self.setup, mips, frame_levels);
+        let region_words = pack_region_words(&self.setup, frame_levels);
         let m = pose.probe_from_world;
         let o = pose.object_point_world_m;
         let mut params = f32_bytes(&[m[0][0], m[0][1], m[0][2], 0.0, m[1][0], m[1][1], m[1][2], 0.0, m[2][0], m[2][1], m[2][2], 0.0, o[0], o[1], o[2], 0.0]);
@@ -231,13 +221,17 @@ impl GpuComposer {
             at.region,
             at.mip,
             at.row_sr,
+            at.showable_index,
+            0,
+            0,
+            0,
         ]));
         debug_assert_eq!(params.len() as u64, PARAMS_BYTES);
         let queue = &self.gpu.queue;
         let device = &self.gpu.device;
         self.gpu.checked(|| {
             queue.write_buffer(&self.params, 0, &params);
-            queue.write_buffer(tables, 0, &u32_bytes(&words));
+            queue.write_buffer(tables, u64::from(at.region) * 4, &u32_bytes(&region_words));
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("compose") });
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("compose"), timestamp_writes: None });
@@ -254,9 +248,26 @@ impl GpuComposer {
         self.compose(pose, frame_levels)?;
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("compose read-back") });
-        self.readback.encode_copy(&mut encoder, &self.output);
+        encoder.copy_buffer_to_buffer(&self.output, 0, &self.readback, 0, self.readback.size());
         self.gpu.queue.submit([encoder.finish()]);
-        self.readback.read_rgb(&self.gpu, self.timeout_secs)
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |result| {
+            // The receiver lives until it is read below; a failed send cannot happen.
+            let _ = tx.send(result);
+        });
+        self.gpu.wait_idle(self.timeout_secs)?;
+        match rx.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(ProjectorError::Link(format!("mapping the composed frame: {e}"))),
+            Err(_) => return Err(ProjectorError::Link("the composed frame was not mapped after the GPU went idle".into())),
+        }
+        let rgb = {
+            let mapped = slice.get_mapped_range().map_err(|e| ProjectorError::Link(format!("composed frame range: {e}")))?;
+            unpack_rgb(&mapped)
+        };
+        self.readback.unmap();
+        Ok(rgb)
     }
 
     /// Wait for submitted frames (for timing).

@@ -6,4 +6,4 @@ mod composer;
 mod packing;
 
 pub use composer::GpuComposer;
-pub use packing::{pack_pixels, pack_tables, TableOffsets, NO_LEVEL};
+pub use packing::{pack_pixels, pack_region_words, pack_tables, TableOffsets, NO_LEVEL};

@@ -10,11 +10,31 @@ pub const NO_LEVEL: i32 = i32::MIN;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TableOffsets {
     pub showable: u32,
+    pub showable_index: u32,
     pub pow10: u32,
     pub region: u32,
     pub mip: u32,
     pub row_sr: u32,
     pub len: u32,
+}
+
+/// Buckets of the showable values' index (`showable_index`): bucket `b` covers
+/// `t ∈ [b/N, (b+1)/N)`. A power of two, so `b/N` and `⌊t·N⌋` are exact in f32.
+pub const SHOWABLE_BUCKETS: u32 = 4096;
+
+/// Per primary, `SHOWABLE_BUCKETS + 1` entries: the largest `k` with `ĝ_k ≤ b/N`. As
+/// `ĝ` is non-decreasing, the `k` for any `t` in bucket `b` lies between entries `b`
+/// and `b + 1`, so the shader searches one or two entries instead of halving eight
+/// times over 256 (each a storage read, lane by lane on a software rasteriser).
+pub fn showable_index(setup: &ComposeSetup) -> Vec<u32> {
+    let mut out = Vec::with_capacity(3 * (SHOWABLE_BUCKETS as usize + 1));
+    for primary in 0..3 {
+        for b in 0..=SHOWABLE_BUCKETS {
+            let t = b as f32 / SHOWABLE_BUCKETS as f32;
+            out.push(u32::from(setup.showable.floor_index(primary, t)));
+        }
+    }
+    out
 }
 
 /// Two vec4 per pixel: `(s(p), G(p))`, `(A(p), region bits)`.
@@ -28,20 +48,10 @@ pub fn pack_pixels(screen: &ScreenPixels) -> Vec<[f32; 4]> {
     out
 }
 
-/// The tables buffer for a frame: showable values, powers of ten, per-region colour and
-/// frame level, the mip chain's layout and level 0's per-row texel solid angle.
-pub fn pack_tables(setup: &ComposeSetup, mips: &ProbeMips, frame_levels: &[Option<i32>]) -> (Vec<u32>, TableOffsets) {
-    let mut words: Vec<u32> = Vec::new();
-    let showable = words.len() as u32;
-    for table in &setup.showable.tables {
-        words.extend(table.iter().map(|v| v.to_bits()));
-    }
-    let pow10 = words.len() as u32;
-    // 10^L for L = level_min − 30 ..= level_min + 30, as the CPU split's f32 powers.
-    for i in -30..=30 {
-        words.push((10f64.powi(setup.range.min + i) as f32).to_bits());
-    }
-    let region = words.len() as u32;
+/// The per-frame part of the tables: 12 words per region, its colour matrix and the
+/// frame's level for it (or [`NO_LEVEL`]).
+pub fn pack_region_words(setup: &ComposeSetup, frame_levels: &[Option<i32>]) -> Vec<u32> {
+    let mut words = Vec::with_capacity(12 * setup.regions.len());
     for (l, colour) in setup.regions.iter().enumerate() {
         for row in &colour.primaries_from_probe {
             words.extend(row.iter().map(|v| v.to_bits()));
@@ -49,6 +59,24 @@ pub fn pack_tables(setup: &ComposeSetup, mips: &ProbeMips, frame_levels: &[Optio
         let level = frame_levels.get(l).copied().flatten().unwrap_or(NO_LEVEL);
         words.push(level as u32);
         words.extend([0, 0]);
+    }
+    words
+}
+
+/// The tables buffer for a frame (the regions' words last): showable values, powers of ten, per-region colour and
+/// frame level, the mip chain's layout and level 0's per-row texel solid angle.
+pub fn pack_tables(setup: &ComposeSetup, mips: &ProbeMips, frame_levels: &[Option<i32>]) -> (Vec<u32>, TableOffsets) {
+    let mut words: Vec<u32> = Vec::new();
+    let showable = words.len() as u32;
+    for table in &setup.showable.tables {
+        words.extend(table.iter().map(|v| v.to_bits()));
+    }
+    let showable_index_at = words.len() as u32;
+    words.extend(showable_index(setup));
+    let pow10 = words.len() as u32;
+    // 10^L for L = level_min − 30 ..= level_min + 30, as the CPU split's f32 powers.
+    for i in -30..=30 {
+        words.push((10f64.powi(setup.range.min + i) as f32).to_bits());
     }
     let mip = words.len() as u32;
     let mut texel_offset = 0u32;
@@ -62,8 +90,11 @@ pub fn pack_tables(setup: &ComposeSetup, mips: &ProbeMips, frame_levels: &[Optio
             words.push(vilcap_illumination::compose::row_solid_angle_sr_f32(row, base.width, base.height).to_bits());
         }
     }
+    // Last, as the only part that changes from frame to frame (written on its own).
+    let region = words.len() as u32;
+    words.extend(pack_region_words(setup, frame_levels));
     let len = words.len() as u32;
-    (words, TableOffsets { showable, pow10, region, mip, row_sr, len })
+    (words, TableOffsets { showable, showable_index: showable_index_at, pow10, region, mip, row_sr, len })
 }
 
 #[cfg(test)]
@@ -95,6 +126,41 @@ mod tests {
         assert_eq!(words[(at.region + 9) as usize] as i32, 1);
         assert_eq!(words[(at.region + 12 + 9) as usize] as i32, NO_LEVEL);
         assert_eq!(&words[at.mip as usize..at.mip as usize + 6], &[0, 8, 4, 32, 4, 2]);
-        assert_eq!(at.len - at.row_sr, 4);
+        assert_eq!(at.region - at.row_sr, 4);
+        assert_eq!(at.len - at.region, 24);
+        assert_eq!(at.pow10 - at.showable_index, 3 * (SHOWABLE_BUCKETS + 1));
+    }
+
+    /// The shader's bucketed search, written out: it finds what the binary search
+    /// finds, for every t a split can ask about, on a curve with a flat low end.
+    #[test]
+    fn the_bucketed_index_finds_what_the_binary_search_finds() {
+        let setup = ComposeSetup {
+            showable: Showable::gamma_with_knee(2.2, 0.06),
+            range: LevelRange::new(0, 0).unwrap(),
+            regions: vec![],
+        };
+        let index = showable_index(&setup);
+        let n = SHOWABLE_BUCKETS;
+        for primary in 0..3usize {
+            let table = &setup.showable.tables[primary];
+            let entry = |b: u32| index[primary * (n as usize + 1) + b as usize];
+            let mut ts: Vec<f32> = (0..=200_000).map(|i| i as f32 / 200_000.0).collect();
+            ts.extend(table.iter().copied());
+            ts.extend(table.iter().map(|v| f32::from_bits(v.to_bits().saturating_sub(1))));
+            for t in ts.into_iter().filter(|t| (0.0..=1.0).contains(t)) {
+                let b = ((t * n as f32) as u32).min(n);
+                let (mut lo, mut hi) = (entry(b), entry((b + 1).min(n)));
+                while lo < hi {
+                    let mid = (lo + hi + 1) / 2;
+                    if table[mid as usize] <= t {
+                        lo = mid;
+                    } else {
+                        hi = mid - 1;
+                    }
+                }
+                assert_eq!(lo as u8, setup.showable.floor_index(primary, t), "primary {primary}, t = {t}");
+            }
+        }
     }
 }
