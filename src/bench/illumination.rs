@@ -1,7 +1,8 @@
 //! The illumination figures: the HDR split's bound, the compositing shader against its
 //! CPU reference and against the twin's screen, a hot probe direction, the multiplexing
 //! designs' var(H) on the twin and the chooser, the pose image H against the rig-ideal
-//! render, and the speed of composing and demultiplexing.
+//! render, the rig's coverage of its object, and the speed of composing and
+//! demultiplexing.
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use crate::bench::illumination_rig::{lab_composer_inputs, LabCompose};
@@ -31,6 +32,7 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("s_matrix_orders_checked", orders.len() as f64, "orders", Bound::Reported, Kind::Accuracy));
         let window = vilcap_illumination::windows::window_solid_angle_figure(vilcap_illumination::windows::BENCH_FACE_TEXELS);
         out.push(Figure::new("window_solid_angle_rel_error", window.rel_error, "ratio", Bound::AtMost(0.005), Kind::Accuracy));
+        out.extend(crate::bench::illumination_coverage::figures()?);
         out.extend(crate::bench::illumination_multiplex::figures(accuracy)?);
         out.extend(crate::bench::illumination_pose::figures()?);
     }

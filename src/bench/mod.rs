@@ -15,6 +15,7 @@ pub mod drivers_code;
 pub mod engine;
 pub mod figure;
 pub mod illumination;
+pub mod illumination_coverage;
 pub mod illumination_multiplex;
 pub mod illumination_pose;
 pub mod illumination_rig;
