@@ -62,8 +62,25 @@ pub fn auto_exposure(snapshot: &SlfSnapshot, radiance: &[Option<[f64; 3]>], eye_
 /// overlay where the file holds no ψ, a proxy for ψ's ψ_h part. For a WLS part:
 /// `Σᵢ wendland_c2(‖x − cᵢ‖, h) · weightᵢ` over the vertex's centres at the view's disk
 /// point `x`, divided by its 95th percentile over the vertices facing the eye (so 1 is
-/// as well sampled as the best-sampled 5 % of what is seen) and clamped to 1. For an SVD
+/// as well sampled as the best-sampled 5 % of what is seen) and clamped to 1; a
+/// quadtree (`wls-cells`) part likewise with each cell's own support and weight 1
+/// (only solved cells are stored). For an SVD
 /// part: 1 where the vertex's patch has a view map, 0 where not. Over parts, the most.
+/// `best` raised to each vertex's `raw` density over the 95th percentile of those
+/// facing the eye, clamped to 1.
+fn keep_densest(snapshot: &SlfSnapshot, eye_m: [f64; 3], raw: &[f64], best: &mut [f32]) {
+    let mut seen: Vec<f64> = (0..raw.len()).filter(|v| faces(snapshot, *v, eye_m)).map(|v| raw[v]).filter(|d| *d > 0.0 && d.is_finite()).collect();
+    let reference = if seen.is_empty() {
+        1.0
+    } else {
+        let k = ((seen.len() as f64 * 0.95) as usize).min(seen.len() - 1);
+        *seen.select_nth_unstable_by(k, f64::total_cmp).1
+    };
+    for (b, r) in best.iter_mut().zip(raw) {
+        *b = b.max((r / reference).clamp(0.0, 1.0) as f32);
+    }
+}
+
 pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
     let n = snapshot.vertex_count();
     let g = &snapshot.geometry;
@@ -93,16 +110,28 @@ pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
                             .sum()
                     })
                     .collect();
-                let mut seen: Vec<f64> = (0..n).filter(|v| faces(snapshot, *v, eye_m)).map(|v| raw[v]).filter(|d| *d > 0.0 && d.is_finite()).collect();
-                let reference = if seen.is_empty() {
-                    1.0
-                } else {
-                    let k = ((seen.len() as f64 * 0.95) as usize).min(seen.len() - 1);
-                    *seen.select_nth_unstable_by(k, f64::total_cmp).1
-                };
-                for v in 0..n {
-                    best[v] = best[v].max((raw[v] / reference).clamp(0.0, 1.0) as f32);
-                }
+                keep_densest(snapshot, eye_m, &raw, &mut best);
+            }
+            ModelSnapshot::WlsCells(w) => {
+                // Σ φ of the vertex's cells at the view's disk point, against the best 5 %.
+                let raw: Vec<f64> = (0..n)
+                    .map(|v| {
+                        let Some(x) = LocalFrame::from_normal(widen(g.normals[v]))
+                            .and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m))
+                            .and_then(disk_from_direction)
+                        else {
+                            return 0.0;
+                        };
+                        let first = w.first_cell[v] as usize;
+                        (first..first + w.cell_count[v] as usize)
+                            .map(|k| {
+                                let at = w.centres[k];
+                                wendland_c2(((x[0] - at[0] as f64).powi(2) + (x[1] - at[1] as f64).powi(2)).sqrt(), w.supports[k] as f64)
+                            })
+                            .sum()
+                    })
+                    .collect();
+                keep_densest(snapshot, eye_m, &raw, &mut best);
             }
             ModelSnapshot::Svd(s) => {
                 for (b, patch) in best.iter_mut().zip(&s.patch_of) {

@@ -15,14 +15,15 @@ use sha2::{Digest, Sha256};
 use super::atlas::{decode, encode, Atlas, Kind, Samples};
 use super::error::FormatError;
 use super::quality::VertexQuality;
-use super::snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsSnapshot};
+use super::snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsCellsSnapshot, WlsSnapshot};
 use crate::wls::Basis;
 
 pub const DESCRIPTION_FILE: &str = "slf.json";
 pub const FORMAT_NAME: &str = "vilcap-slf";
 /// The version this build writes. It reads every version from 1 up to it: version 2
-/// added the optional `quality` atlas (a version-1 description never names one).
-pub const FORMAT_VERSION: u32 = 2;
+/// added the optional `quality` atlas (a version-1 description never names one),
+/// version 3 the `wls-cells` part (a quadtree field's cells).
+pub const FORMAT_VERSION: u32 = 3;
 /// The oldest version this build reads.
 pub const OLDEST_FORMAT_VERSION: u32 = 1;
 
@@ -39,6 +40,9 @@ struct AtlasRef {
 enum PartDescription {
     Wls { camera_position: String, basis: String, support: f64, centres: Vec<[f64; 2]>, coefficients: AtlasRef },
     Svd { camera_position: String, rank: usize, view_map_size: usize, vertices: AtlasRef, patches: AtlasRef, view_maps: AtlasRef },
+    /// Version 3: a quadtree field, centres and supports of its own per vertex.
+    #[serde(rename = "wls-cells")]
+    WlsCells { camera_position: String, basis: String, vertices: AtlasRef, cells: AtlasRef },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -109,6 +113,21 @@ fn wls_channel_names(terms: usize) -> Vec<String> {
     out
 }
 
+/// A `wls-cells` part's cell atlas: the centre, the support, then the terms.
+fn cell_channel_names(terms: usize) -> Vec<String> {
+    let mut out: Vec<String> = vec!["C.X".into(), "C.Y".into(), "support".into()];
+    out.extend((0..terms).flat_map(|t| RGB.iter().map(move |c| format!("t{t}.{c}"))));
+    out
+}
+
+fn parse_basis(name: &str) -> Option<Basis> {
+    match name {
+        "linear" => Some(Basis::Linear),
+        "quadratic" => Some(Basis::Quadratic),
+        _ => None,
+    }
+}
+
 fn svd_vertex_channel_names(rank: usize) -> Vec<String> {
     let mut out: Vec<String> = (0..rank).flat_map(|j| RGB.iter().map(move |c| format!("u{j}.{c}"))).collect();
     out.push("patch".into());
@@ -168,6 +187,29 @@ pub fn write_snapshot_with_quality(dir: &Path, snapshot: &SlfSnapshot, quality: 
                 channels.push(("weight".into(), f32s(m.weights.iter().copied())));
                 let coefficients = w.atlas(&format!("part{index}-wls"), &Atlas { elements, channels })?;
                 PartDescription::Wls { camera_position, basis: basis_name(m.basis).into(), support: m.support, centres: m.centres.clone(), coefficients }
+            }
+            ModelSnapshot::WlsCells(m) => {
+                let terms = m.basis.len();
+                let cells = m.centres.len();
+                if m.first_cell.len() != n || m.cell_count.len() != n || m.supports.len() != cells || m.coefficients.len() != cells * 3 * terms {
+                    return Err(FormatError::Inconsistent(format!("part {index}: WLS cell arrays do not match {n} vertices and {cells} cells")));
+                }
+                if let Some(v) = (0..n).find(|&v| m.first_cell[v] as usize + m.cell_count[v] as usize > cells) {
+                    return Err(FormatError::Inconsistent(format!("part {index}: vertex {v}'s cells run past the {cells} cells")));
+                }
+                let vertex_channels = vec![("first".into(), Samples::U32(m.first_cell.clone())), ("count".into(), Samples::U32(m.cell_count.clone()))];
+                let vertices = w.atlas(&format!("part{index}-wls-vertices"), &Atlas { elements: n, channels: vertex_channels })?;
+                let mut channels: Vec<(String, Samples)> = vec![
+                    ("C.X".into(), f32s(m.centres.iter().map(|c| c[0]))),
+                    ("C.Y".into(), f32s(m.centres.iter().map(|c| c[1]))),
+                    ("support".into(), f32s(m.supports.iter().copied())),
+                ];
+                for (k, name) in cell_channel_names(terms).into_iter().skip(3).enumerate() {
+                    let (t, ch) = (k / 3, k % 3);
+                    channels.push((name, f32s((0..cells).map(|e| m.coefficients[(e * 3 + ch) * terms + t]))));
+                }
+                let cells = w.atlas(&format!("part{index}-wls-cells"), &Atlas { elements: cells, channels })?;
+                PartDescription::WlsCells { camera_position, basis: basis_name(m.basis).into(), vertices, cells }
             }
             ModelSnapshot::Svd(m) => {
                 let r = m.rank;
@@ -289,10 +331,8 @@ fn read_once(dir: &Path) -> Result<(SlfSnapshot, Option<VertexQuality>), FormatE
         let field = |name: &str| format!("parts[{index}].{name}");
         parts.push(match p {
             PartDescription::Wls { camera_position, basis, support, centres, coefficients } => {
-                let basis = match basis.as_str() {
-                    "linear" => Basis::Linear,
-                    "quadratic" => Basis::Quadratic,
-                    other => return Err(FormatError::Field { path: path.clone(), field: field("basis"), reason: format!("`{other}`: expected linear or quadratic") }),
+                let Some(basis) = parse_basis(basis) else {
+                    return Err(FormatError::Field { path: path.clone(), field: field("basis"), reason: format!("`{basis}`: expected linear or quadratic") });
                 };
                 if !(support.is_finite() && *support > 0.0) || centres.is_empty() {
                     return Err(FormatError::Field { path: path.clone(), field: field("support"), reason: "a positive support and at least one centre are needed".into() });
@@ -309,6 +349,38 @@ fn read_once(dir: &Path) -> Result<(SlfSnapshot, Option<VertexQuality>), FormatE
                 }
                 let weights = f32_channel(&atlas, 3 * terms).to_vec();
                 PartSnapshot { camera_position: camera_position.clone(), model: ModelSnapshot::Wls(WlsSnapshot { basis, support: *support, centres: centres.clone(), coefficients: c, weights }) }
+            }
+            PartDescription::WlsCells { .. } if found < 3 => {
+                return Err(FormatError::Field { path: path.clone(), field: field("representation"), reason: format!("a wls-cells part needs format_version 3 or later; this description says {found}") })
+            }
+            PartDescription::WlsCells { camera_position, basis, vertices, cells } => {
+                let Some(basis) = parse_basis(basis) else {
+                    return Err(FormatError::Field { path: path.clone(), field: field("basis"), reason: format!("`{basis}`: expected linear or quadratic") });
+                };
+                let terms = basis.len();
+                let va = load(vertices, &[("first".to_string(), Kind::U32), ("count".to_string(), Kind::U32)], n, &field("vertices"))?;
+                let (first_cell, cell_count) = (u32s(&va, 0).to_vec(), u32s(&va, 1).to_vec());
+                let count = cells.elements;
+                if let Some(v) = (0..n).find(|&v| first_cell[v] as usize + cell_count[v] as usize > count) {
+                    return Err(FormatError::Field { path: path.clone(), field: field("vertices"), reason: format!("vertex {v}'s cells {} + {} run past the {count} cells", first_cell[v], cell_count[v]) });
+                }
+                let ca = load(cells, &f(&cell_channel_names(terms)), count, &field("cells"))?;
+                let supports = f32_channel(&ca, 2).to_vec();
+                if let Some(k) = supports.iter().position(|h| !(h.is_finite() && *h > 0.0)) {
+                    return Err(FormatError::Atlas { path: dir.join(&cells.path), field: field("cells"), reason: format!("cell {k}'s support {} is not positive", supports[k]) });
+                }
+                let (cx, cy) = (f32_channel(&ca, 0), f32_channel(&ca, 1));
+                let mut coefficients = vec![0.0f32; count * 3 * terms];
+                for k in 0..3 * terms {
+                    let (t, ch) = (k / 3, k % 3);
+                    for (e, v) in f32_channel(&ca, 3 + k).iter().enumerate() {
+                        coefficients[(e * 3 + ch) * terms + t] = *v;
+                    }
+                }
+                PartSnapshot {
+                    camera_position: camera_position.clone(),
+                    model: ModelSnapshot::WlsCells(WlsCellsSnapshot { basis, first_cell, cell_count, centres: (0..count).map(|e| [cx[e], cy[e]]).collect(), supports, coefficients }),
+                }
             }
             PartDescription::Svd { camera_position, rank, view_map_size, vertices, patches, view_maps } => {
                 let r = *rank;

@@ -20,4 +20,4 @@ pub use atlas::ATLAS_WIDTH;
 pub use error::FormatError;
 pub use files::{read_snapshot, read_snapshot_with_quality, write_snapshot, write_snapshot_with_quality, DESCRIPTION_FILE, FORMAT_NAME, FORMAT_VERSION, OLDEST_FORMAT_VERSION};
 pub use quality::{VertexQuality, PSI_MAX};
-pub use snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsSnapshot};
+pub use snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsCellsSnapshot, WlsSnapshot};

@@ -4,7 +4,7 @@
 //! read as the live fields, so a viewer of the file and the capture agree to f32.
 
 use crate::surface::{view_map_bilinear, LocalFrame};
-use crate::wls::{blend, disk_from_direction, Basis};
+use crate::wls::{blend, blend_cells, disk_from_direction, Basis};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct SnapshotGeometry {
@@ -23,6 +23,21 @@ pub struct WlsSnapshot {
     pub coefficients: Vec<f32>,
     /// Index `vertex · centres + centre`; 0 where the centre has no data.
     pub weights: Vec<f32>,
+}
+
+/// Centres of its own per vertex, each with its own support: a quadtree field's cut
+/// (`QuadtreeFit::cut_cells`, hierarchical or adaptive), solved cells only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WlsCellsSnapshot {
+    pub basis: Basis,
+    /// Per vertex, its first cell; its cells are `first_cell[v] .. first_cell[v] + cell_count[v]`.
+    pub first_cell: Vec<u32>,
+    pub cell_count: Vec<u32>,
+    /// Per cell.
+    pub centres: Vec<[f32; 2]>,
+    pub supports: Vec<f32>,
+    /// Index `(cell · 3 + channel) · terms + term`.
+    pub coefficients: Vec<f32>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +60,7 @@ pub struct SvdSnapshot {
 #[derive(Debug, Clone, PartialEq)]
 pub enum ModelSnapshot {
     Wls(WlsSnapshot),
+    WlsCells(WlsCellsSnapshot),
     Svd(SvdSnapshot),
 }
 
@@ -108,6 +124,22 @@ impl SlfSnapshot {
                         }
                         let c = &w.coefficients[k * 3 * terms..][..3 * terms];
                         (*at, Some(std::array::from_fn(|ch| std::array::from_fn(|t| if t < terms { c[ch * terms + t] as f64 } else { 0.0 }))))
+                    }),
+                )
+            }
+            ModelSnapshot::WlsCells(w) => {
+                let frame = LocalFrame::from_normal(widen(self.geometry.normals[vertex]))?;
+                let dir = frame.view_direction(position, eye_m)?;
+                let x = disk_from_direction(dir)?;
+                let terms = w.basis.len();
+                let first = w.first_cell[vertex] as usize;
+                blend_cells(
+                    w.basis,
+                    x,
+                    (first..first + w.cell_count[vertex] as usize).map(|k| {
+                        let c = &w.coefficients[k * 3 * terms..][..3 * terms];
+                        let at = w.centres[k].map(|v| v as f64);
+                        (at, w.supports[k] as f64, Some(std::array::from_fn(|ch| std::array::from_fn(|t| if t < terms { c[ch * terms + t] as f64 } else { 0.0 }))))
                     }),
                 )
             }

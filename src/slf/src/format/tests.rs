@@ -118,7 +118,7 @@ fn damaged_or_foreign_files_are_refused_with_the_reason() {
     assert!(read_snapshot(dir.path()).is_ok());
 
     for (edit, want) in [
-        (text.replace("\"format_version\": 2", "\"format_version\": 7"), "format_version 7"),
+        (text.replace(&format!("\"format_version\": {FORMAT_VERSION}"), "\"format_version\": 7"), "format_version 7"),
         (text.replace("\"vilcap-slf\"", "\"other\""), "field `format`"),
         (text.replace("\"images\": 12", "\"images\": 12, \"colour\": 3"), "unknown field `colour`"),
         (text.replace("\"basis\": \"linear\"", "\"basis\": \"cubic\""), "parts[0].basis"),
@@ -131,12 +131,64 @@ fn damaged_or_foreign_files_are_refused_with_the_reason() {
     assert!(matches!(read_snapshot(dir.path()), Err(FormatError::Io { .. })));
 }
 
+/// Quadtree fields (hierarchical and adaptive) are written as `wls-cells` parts, read
+/// back bit for bit, and the file renders what the live field renders (to f32).
 #[test]
-fn a_quadtree_field_says_it_cannot_be_written_yet() {
+fn a_quadtree_field_round_trips_and_renders_as_the_live_field() {
+    let g = sphere(8, 10);
+    for split_tolerance_rel in [None, Some(0.02)] {
+        let config = AdaptiveConfig { basis: Basis::Quadratic, max_depth: 2, support_over_half_diagonal: 1.5, split_tolerance_rel, min_samples: 8 };
+        let mut field = WlsField::new(g.clone(), PointModelConfig::Quadtree(config)).unwrap();
+        for (image, eye) in eyes(40, 0.3).iter().enumerate() {
+            let (radiance, seen) = crate::test_scene::view_samples(&g, *eye);
+            field.incorporate(&crate::surface::VertexView { image, eye_m: *eye, radiance: &radiance, seen: &seen }).unwrap();
+        }
+        let snapshot = SlfSnapshot { sequence: 3, images: 40, geometry: g.snapshot(), parts: vec![PartSnapshot { camera_position: "a".into(), model: field.snapshot_model().unwrap() }] };
+        let ModelSnapshot::WlsCells(cells) = &snapshot.parts[0].model else { panic!("a quadtree field is written as cells") };
+        assert!(cells.centres.len() > g.vertex_count(), "{split_tolerance_rel:?}: some vertices use more than their root cell");
+        let dir = tempfile::tempdir().unwrap();
+        write_snapshot(dir.path(), &snapshot).unwrap();
+        let back = read_snapshot(dir.path()).unwrap();
+        assert_eq!(back, snapshot, "{split_tolerance_rel:?}: read back bit for bit");
+        let mut compared = 0;
+        for eye in eyes(7, 1.1) {
+            for v in 0..g.vertex_count() {
+                let (live, file) = (field.radiance(v, eye), back.radiance(v, eye));
+                assert_eq!(live.is_some(), file.is_some(), "vertex {v}: {live:?} vs {file:?}");
+                if let (Some(a), Some(b)) = (live, file) {
+                    for c in 0..3 {
+                        assert!((a[c] - b[c]).abs() <= 1e-5 * a[c].abs().max(1e-3), "vertex {v}: {a:?} vs {b:?}");
+                    }
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 100, "{compared}");
+    }
+}
+
+#[test]
+fn a_cell_part_in_an_older_version_or_with_cells_out_of_range_is_refused() {
     let g = sphere(6, 8);
-    let config = AdaptiveConfig { basis: Basis::Linear, max_depth: 2, support_over_half_diagonal: 1.5, split_tolerance_rel: None, min_samples: 6 };
-    let mut field = WlsField::new(g, PointModelConfig::Quadtree(config)).unwrap();
-    assert!(matches!(field.snapshot_model(), Err(SlfError::Config(reason)) if reason.contains("quadtree")));
+    let config = AdaptiveConfig { basis: Basis::Linear, max_depth: 1, support_over_half_diagonal: 1.5, split_tolerance_rel: None, min_samples: 6 };
+    let mut field = WlsField::new(g.clone(), PointModelConfig::Quadtree(config)).unwrap();
+    for (image, eye) in eyes(20, 0.0).iter().enumerate() {
+        let (radiance, seen) = crate::test_scene::view_samples(&g, *eye);
+        field.incorporate(&crate::surface::VertexView { image, eye_m: *eye, radiance: &radiance, seen: &seen }).unwrap();
+    }
+    let snapshot = SlfSnapshot { sequence: 1, images: 20, geometry: g.snapshot(), parts: vec![PartSnapshot { camera_position: "a".into(), model: field.snapshot_model().unwrap() }] };
+    let dir = tempfile::tempdir().unwrap();
+    write_snapshot(dir.path(), &snapshot).unwrap();
+    let description = dir.path().join("slf.json");
+    let text = std::fs::read_to_string(&description).unwrap();
+    std::fs::write(&description, text.replace("\"format_version\": 3", "\"format_version\": 2")).unwrap();
+    let err = read_snapshot(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("parts[0].representation") && err.contains("format_version 3"), "{err}");
+    // A writer that lost track of its cells is stopped before anything is written.
+    let mut broken = snapshot.clone();
+    let ModelSnapshot::WlsCells(cells) = &mut broken.parts[0].model else { panic!() };
+    cells.cell_count[0] = cells.centres.len() as u32 + 1;
+    assert!(matches!(write_snapshot(tempfile::tempdir().unwrap().path(), &broken), Err(FormatError::Inconsistent(m)) if m.contains("run past")));
 }
 
 /// A field of two camera positions with a quality tracker each, as `SlfStream` keeps
@@ -221,15 +273,16 @@ fn a_version_1_file_reads_without_quality_and_may_not_name_one() {
     let dir = tempfile::tempdir().unwrap();
     let description = write_snapshot(dir.path(), &snapshot).unwrap();
     let text = std::fs::read_to_string(&description).unwrap();
-    assert!(text.contains(&format!("\"format_version\": {FORMAT_VERSION}")) && FORMAT_VERSION == 2);
-    // What version 1 wrote: the same description, version 1.
-    std::fs::write(&description, text.replace("\"format_version\": 2", "\"format_version\": 1")).unwrap();
+    let this_version = format!("\"format_version\": {FORMAT_VERSION}");
+    assert!(text.contains(&this_version) && FORMAT_VERSION == 3);
+    // What version 1 wrote: the same description (WLS parts only), version 1.
+    std::fs::write(&description, text.replace(&this_version, "\"format_version\": 1")).unwrap();
     let (old, none) = read_snapshot_with_quality(dir.path()).unwrap();
     assert!(old == snapshot && none.is_none());
 
     write_snapshot_with_quality(dir.path(), &snapshot, Some(&quality)).unwrap();
     let text = std::fs::read_to_string(&description).unwrap();
-    std::fs::write(&description, text.replace("\"format_version\": 2", "\"format_version\": 1")).unwrap();
+    std::fs::write(&description, text.replace(&this_version, "\"format_version\": 1")).unwrap();
     let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
     assert!(err.contains("slf.json") && err.contains("field `quality`") && err.contains("format_version 2"), "{err}");
 }

@@ -2,7 +2,7 @@
 //! in its local frame, fitted by incremental weighted least squares on the disk
 //! (`crate::wls`), with fixed centres or a quadtree of them.
 
-use crate::format::{ModelSnapshot, WlsSnapshot};
+use crate::format::{ModelSnapshot, WlsCellsSnapshot, WlsSnapshot};
 use crate::wls::{AdaptiveConfig, PointFit, PointFitConfig, QuadtreeFit};
 
 use super::error::SlfError;
@@ -87,6 +87,30 @@ impl WlsField {
     }
 }
 
+impl WlsField {
+    /// A quadtree field as the file stores it: each vertex's cut, solved cells only.
+    fn cells_snapshot(&mut self, basis: crate::wls::Basis) -> WlsCellsSnapshot {
+        let terms = basis.len();
+        let mut out = WlsCellsSnapshot { basis, first_cell: Vec::new(), cell_count: Vec::new(), centres: Vec::new(), supports: Vec::new(), coefficients: Vec::new() };
+        for point in self.points.iter_mut() {
+            let cells = match point {
+                Some(PointModel::Quadtree(fit)) => fit.cut_cells(),
+                _ => Vec::new(),
+            };
+            out.first_cell.push(out.centres.len() as u32);
+            out.cell_count.push(cells.len() as u32);
+            for cell in cells {
+                out.centres.push(cell.centre.map(|v| v as f32));
+                out.supports.push(cell.support as f32);
+                for row in &cell.coefficients {
+                    out.coefficients.extend(row[..terms].iter().map(|v| *v as f32));
+                }
+            }
+        }
+        out
+    }
+}
+
 impl SurfaceLightField for WlsField {
     /// The vertices are independent: the mesh is split into one contiguous range per
     /// core. On an error each range stops at its first; the lowest range's is returned.
@@ -128,8 +152,9 @@ impl SurfaceLightField for WlsField {
     }
 
     fn snapshot_model(&mut self) -> Result<ModelSnapshot, SlfError> {
-        let PointModelConfig::Centres(config) = &self.config else {
-            return Err(SlfError::Config("the SLF file holds fixed-centre WLS fields; a quadtree field has per-vertex centres and is not written yet".into()));
+        let config = match &self.config {
+            PointModelConfig::Centres(config) => config,
+            PointModelConfig::Quadtree(q) => return Ok(ModelSnapshot::WlsCells(self.cells_snapshot(q.basis))),
         };
         let (basis, terms, count) = (config.basis, config.basis.len(), config.centres.len());
         let mut coefficients = vec![0.0f32; self.points.len() * count * 3 * terms];

@@ -58,11 +58,17 @@ fn stride(n: usize) -> usize {
 /// in support units. Shared by the live fit and the SLF file's reader, so the two
 /// evaluate alike.
 pub fn blend(basis: Basis, support: f64, x: [f64; 2], centres: impl Iterator<Item = ([f64; 2], Option<[[f64; 6]; 3]>)>) -> Option<[f64; 3]> {
+    blend_cells(basis, x, centres.map(|(at, coef)| (at, support, coef)))
+}
+
+/// [`blend`] with a support per centre: a quadtree's cells (`QuadtreeFit::cut_cells`),
+/// each polynomial relative to its own centre in its own support's units.
+pub fn blend_cells(basis: Basis, x: [f64; 2], centres: impl Iterator<Item = ([f64; 2], f64, Option<[[f64; 6]; 3]>)>) -> Option<[f64; 3]> {
     let mut sum = [0.0; 3];
     let mut wsum = 0.0;
     let mut b = [0.0; 6];
     let n = basis.len();
-    for (at, coef) in centres {
+    for (at, support, coef) in centres {
         let Some(coef) = coef else { continue };
         let (dx, dy) = ((x[0] - at[0]) / support, (x[1] - at[1]) / support);
         let phi = wendland_c2((dx * dx + dy * dy).sqrt(), 1.0);

@@ -28,6 +28,15 @@ pub struct AdaptiveConfig {
     pub min_samples: u32,
 }
 
+/// One cell of a quadtree's cut as a file stores it: its centre on the disk, its
+/// support and its polynomial's coefficients (per channel, `Basis` terms).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadtreeCell {
+    pub centre: [f64; 2],
+    pub support: f64,
+    pub coefficients: [[f64; 6]; 3],
+}
+
 #[derive(Debug, Clone)]
 struct Cell {
     centre: [f64; 2],
@@ -167,6 +176,26 @@ impl QuadtreeFit {
             }
         }
         (wsum > 0.0).then(|| sum.map(|s| s / wsum))
+    }
+
+    /// The cells [`Self::eval`] blends, solved: what an SLF file stores of this point
+    /// (its `wls-cells` part). Evaluating them with `blend_cells` gives `eval`'s value.
+    pub fn cut_cells(&mut self) -> Vec<QuadtreeCell> {
+        let mut cut = Vec::new();
+        self.cut(0, &mut cut);
+        let mut out = Vec::with_capacity(cut.len());
+        for i in cut {
+            let support = self.support(&self.cells[i]);
+            let cell = &mut self.cells[i];
+            if cell.samples == 0 {
+                continue;
+            }
+            let (coefficients, weight) = cell.fit.solved_centres()[0];
+            if weight > 0.0 {
+                out.push(QuadtreeCell { centre: cell.centre, support, coefficients });
+            }
+        }
+        out
     }
 
     pub fn cell_count(&self) -> usize {
