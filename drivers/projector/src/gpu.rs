@@ -91,6 +91,22 @@ impl GpuContext {
     }
 
     /// Block until everything submitted so far has finished, within the safety bound.
+    /// Map `buffer` (MAP_READ) for reading, once the GPU is idle; `what` names it in
+    /// errors. The caller reads `buffer.slice(..).get_mapped_range()`, then unmaps.
+    pub fn map_for_read(&self, buffer: &wgpu::Buffer, timeout_secs: f64, what: &str) -> Result<(), ProjectorError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        buffer.slice(..).map_async(wgpu::MapMode::Read, move |result| {
+            // The receiver lives until it is read below; a failed send cannot happen.
+            let _ = tx.send(result);
+        });
+        self.wait_idle(timeout_secs)?;
+        match rx.try_recv() {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(ProjectorError::Link(format!("mapping {what}: {e}"))),
+            Err(_) => Err(ProjectorError::Link(format!("{what} was not mapped after the GPU went idle"))),
+        }
+    }
+
     pub fn wait_idle(&self, timeout_secs: f64) -> Result<(), ProjectorError> {
         let timeout = Duration::from_secs_f64(timeout_secs.max(0.0));
         match self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(timeout) }) {

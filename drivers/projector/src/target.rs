@@ -4,7 +4,6 @@
 use crate::error::ProjectorError;
 use crate::gpu::GpuContext;
 use crate::pipeline::OUTPUT_FORMAT;
-use std::sync::mpsc;
 
 const BYTES_PER_TEXEL: u32 = 4;
 
@@ -79,18 +78,8 @@ impl TextureReadback {
     }
 
     pub fn read_rgb(&self, gpu: &GpuContext, timeout_secs: f64) -> Result<Vec<u8>, ProjectorError> {
+        gpu.map_for_read(&self.buffer, timeout_secs, "the read-back buffer")?;
         let slice = self.buffer.slice(..);
-        let (tx, rx) = mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |result| {
-            // The receiver lives until we have read it below; a failed send cannot happen.
-            let _ = tx.send(result);
-        });
-        gpu.wait_idle(timeout_secs)?;
-        match rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(ProjectorError::Link(format!("mapping the read-back buffer: {e}"))),
-            Err(_) => return Err(ProjectorError::Link("the read-back buffer was not mapped after the GPU went idle".into())),
-        }
         let rgb = {
             let mapped = slice.get_mapped_range().map_err(|e| ProjectorError::Link(format!("read-back range: {e}")))?;
             strip_padding(&mapped, self.width, self.height, self.padded_row_bytes)

@@ -66,6 +66,11 @@ pub fn auto_exposure(snapshot: &SlfSnapshot, radiance: &[Option<[f64; 3]>], eye_
 /// quadtree (`wls-cells`) part likewise with each cell's own support and weight 1
 /// (only solved cells are stored). For an SVD
 /// part: 1 where the vertex's patch has a view map, 0 where not. Over parts, the most.
+/// Where the view toward `eye_m` falls on vertex `v`'s disk (`None`: behind it).
+fn disk_point(g: &vilcap_slf::format::SnapshotGeometry, v: usize, eye_m: [f64; 3]) -> Option<[f64; 2]> {
+    LocalFrame::from_normal(widen(g.normals[v])).and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m)).and_then(disk_from_direction)
+}
+
 /// `best` raised to each vertex's `raw` density over the 95th percentile of those
 /// facing the eye, clamped to 1.
 fn keep_densest(snapshot: &SlfSnapshot, eye_m: [f64; 3], raw: &[f64], best: &mut [f32]) {
@@ -91,12 +96,7 @@ pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
                 let c = w.centres.len();
                 let raw: Vec<f64> = (0..n)
                     .map(|v| {
-                        let Some(x) = LocalFrame::from_normal(widen(g.normals[v]))
-                            .and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m))
-                            .and_then(disk_from_direction)
-                        else {
-                            return 0.0;
-                        };
+                        let Some(x) = disk_point(g, v, eye_m) else { return 0.0 };
                         w.centres
                             .iter()
                             .enumerate()
@@ -116,12 +116,7 @@ pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
                 // Σ φ of the vertex's cells at the view's disk point, against the best 5 %.
                 let raw: Vec<f64> = (0..n)
                     .map(|v| {
-                        let Some(x) = LocalFrame::from_normal(widen(g.normals[v]))
-                            .and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m))
-                            .and_then(disk_from_direction)
-                        else {
-                            return 0.0;
-                        };
+                        let Some(x) = disk_point(g, v, eye_m) else { return 0.0 };
                         let first = w.first_cell[v] as usize;
                         (first..first + w.cell_count[v] as usize)
                             .map(|k| {

@@ -250,18 +250,8 @@ impl GpuComposer {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("compose read-back") });
         encoder.copy_buffer_to_buffer(&self.output, 0, &self.readback, 0, self.readback.size());
         self.gpu.queue.submit([encoder.finish()]);
+        self.gpu.map_for_read(&self.readback, self.timeout_secs, "the composed frame")?;
         let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |result| {
-            // The receiver lives until it is read below; a failed send cannot happen.
-            let _ = tx.send(result);
-        });
-        self.gpu.wait_idle(self.timeout_secs)?;
-        match rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(ProjectorError::Link(format!("mapping the composed frame: {e}"))),
-            Err(_) => return Err(ProjectorError::Link("the composed frame was not mapped after the GPU went idle".into())),
-        }
         let rgb = {
             let mapped = slice.get_mapped_range().map_err(|e| ProjectorError::Link(format!("composed frame range: {e}")))?;
             unpack_rgb(&mapped)
