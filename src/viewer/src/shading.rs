@@ -140,6 +140,18 @@ pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
     best
 }
 
+/// ψ of vertex `v` toward the eye, as the seed's heuristic ψ(s, t, θ, φ) is: from the
+/// file's ψ_h per hemisphere direction where it has them, else its stored ψ (also for
+/// a vertex facing away).
+fn psi_toward_eye(snapshot: &SlfSnapshot, quality: &VertexQuality, v: usize, eye_m: [f64; 3]) -> f32 {
+    let g = &snapshot.geometry;
+    let view = LocalFrame::from_normal(widen(g.normals[v])).and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m));
+    match view {
+        Some(dir) if dir[2] > 0.0 && quality.directional.is_some() => quality.psi_toward(v, dir),
+        _ => quality.psi.get(v).copied().unwrap_or(f32::NAN),
+    }
+}
+
 /// The vertex buffer for one eye. `exposure`: the one to use, or `None` for the
 /// automatic rule; returns the exposure used. `quality` is read for [`Overlay::Psi`]
 /// (without it, ψ shows as unknown).
@@ -150,7 +162,7 @@ pub fn shade(snapshot: &SlfSnapshot, quality: Option<&VertexQuality>, eye_m: [f6
     let values: Vec<[f32; 2]> = match overlay {
         Overlay::Off => vec![[0.0, 1.0]; n],
         Overlay::Density => sampling_density(snapshot, eye_m).into_iter().map(|d| [d, 1.0]).collect(),
-        Overlay::Psi => (0..n).map(|v| quality.and_then(|q| q.psi.get(v)).filter(|p| !p.is_nan()).map_or([0.0, 0.0], |p| [*p, 1.0])).collect(),
+        Overlay::Psi => (0..n).map(|v| quality.map(|q| psi_toward_eye(snapshot, q, v, eye_m)).filter(|p| !p.is_nan()).map_or([0.0, 0.0], |p| [p, 1.0])).collect(),
     };
     let vertices = radiance
         .iter()
@@ -169,4 +181,37 @@ pub fn shade(snapshot: &SlfSnapshot, quality: Option<&VertexQuality>, eye_m: [f6
         })
         .collect();
     (vertices, exposure)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::{psi_pattern, sphere};
+    use vilcap_slf::format::DirectionalPsiH;
+
+    /// With ψ_h per direction the overlay follows the eye: each vertex well sampled
+    /// only toward its normal shows a low ψ seen head-on and a high one seen from the
+    /// side; without, the stored ψ whatever the eye.
+    #[test]
+    fn the_psi_overlay_follows_the_eye_where_the_file_has_psi_h_per_direction() {
+        let snapshot = sphere(12, 16, 1, 1, [1.0; 3]);
+        let n = snapshot.vertex_count();
+        let directions: Vec<[f32; 3]> = vec![[0.0, 0.0, 1.0], [0.8, 0.0, 0.6], [-0.8, 0.0, 0.6], [0.0, 0.8, 0.6], [0.0, -0.8, 0.6]];
+        let k = directions.len();
+        let mut quality = VertexQuality::from_parts((0..n).map(|_| Some((0.0, 0.8))));
+        quality.directional = Some(DirectionalPsiH { directions, psi_h: (0..n * k).map(|i| if i % k == 0 { 0.0 } else { 1.0 }).collect() });
+        let psi_at = |quality: &VertexQuality, eye: [f64; 3]| shade(&snapshot, Some(quality), eye, Some(1.0), Overlay::Psi).0.iter().map(|v| v.overlay).collect::<Vec<_>>();
+        let from_above = psi_at(&quality, [0.0, 0.0, 50.0]);
+        // The top vertex (the pole, normal +z) seen head-on, then from the side.
+        let top = (0..n).max_by(|a, b| snapshot.geometry.positions_m[*a][2].total_cmp(&snapshot.geometry.positions_m[*b][2])).unwrap();
+        assert!(from_above[top][0] < 0.05 && from_above[top][1] == 1.0, "{:?}", from_above[top]);
+        let from_the_side = psi_at(&quality, [50.0, 0.0, 20.0]);
+        assert!(from_the_side[top][0] > 0.95, "{:?}", from_the_side[top]);
+        // Without directions: the stored ψ (here √(0 + 0.8²)) from anywhere.
+        quality.directional = None;
+        assert!((psi_at(&quality, [50.0, 0.0, 20.0])[top][0] - 0.8).abs() < 1e-6);
+        // The known-ψ pattern keeps working as before.
+        let pattern = psi_pattern(&snapshot);
+        assert!(shade(&snapshot, Some(&pattern), [0.0, 0.0, 50.0], Some(1.0), Overlay::Psi).0.iter().any(|v| v.overlay[1] == 0.0));
+    }
 }

@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 
 use super::atlas::{decode, encode, Atlas, Kind, Samples};
 use super::error::FormatError;
-use super::quality::VertexQuality;
+use super::quality::{DirectionalPsiH, VertexQuality};
 use super::snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsCellsSnapshot, WlsSnapshot};
 use crate::wls::Basis;
 
@@ -60,6 +60,12 @@ struct Description {
     /// Version 2: ψ per vertex (`quality.rs`); absent where the writer tracks none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     quality: Option<AtlasRef>,
+    /// Version 3, with `quality`: its directions (local frame), and ψ_h per vertex and
+    /// direction (`quality.rs`, `DirectionalPsiH`). Both or neither.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    quality_directions: Option<AtlasRef>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    quality_psi_h: Option<AtlasRef>,
 }
 
 fn sha256(bytes: &[u8]) -> String {
@@ -235,9 +241,15 @@ pub fn write_snapshot_with_quality(dir: &Path, snapshot: &SlfSnapshot, quality: 
             }
         });
     }
+    let (mut quality_directions, mut quality_psi_h) = (None, None);
     let quality = match quality {
         Some(q) => {
             let channels = QUALITY_CHANNELS.iter().zip([&q.psi, &q.psi_p, &q.psi_h]).map(|(name, v)| (name.to_string(), Samples::F32(v.clone()))).collect();
+            if let Some(d) = &q.directional {
+                let k = d.directions.len();
+                quality_directions = Some(w.atlas("quality_directions", &Atlas { elements: k, channels: xyz_channels("D", &d.directions) })?);
+                quality_psi_h = Some(w.atlas("quality_psi_h", &Atlas { elements: n * k, channels: vec![("psi_h".into(), Samples::F32(d.psi_h.clone()))] })?);
+            }
             Some(w.atlas("quality", &Atlas { elements: n, channels })?)
         }
         None => None,
@@ -253,6 +265,8 @@ pub fn write_snapshot_with_quality(dir: &Path, snapshot: &SlfSnapshot, quality: 
         triangles,
         parts,
         quality,
+        quality_directions,
+        quality_psi_h,
     };
     let json = serde_json::to_vec_pretty(&description).map_err(|e| FormatError::Inconsistent(e.to_string()))?;
     let path = dir.join(DESCRIPTION_FILE);
@@ -271,7 +285,7 @@ pub fn write_snapshot_with_quality(dir: &Path, snapshot: &SlfSnapshot, quality: 
 fn is_atlas_name(name: &str) -> bool {
     let stem = name.trim_end_matches(".exr");
     let Some((role, hash)) = stem.rsplit_once('-') else { return false };
-    hash.len() == 16 && hash.chars().all(|c| c.is_ascii_hexdigit()) && (role == "vertices" || role == "triangles" || role == "quality" || role.starts_with("part"))
+    hash.len() == 16 && hash.chars().all(|c| c.is_ascii_hexdigit()) && (role == "vertices" || role == "triangles" || matches!(role, "quality" | "quality_directions" | "quality_psi_h") || role.starts_with("part"))
 }
 
 /// Read the snapshot in `dir`, checking every atlas against its hash (the quality
@@ -430,12 +444,27 @@ fn read_once(dir: &Path) -> Result<(SlfSnapshot, Option<VertexQuality>), FormatE
             }
         });
     }
+    if d.quality.is_none() && (d.quality_directions.is_some() || d.quality_psi_h.is_some()) {
+        return Err(FormatError::Field { path: path.clone(), field: "quality_directions".into(), reason: "directional ψ_h without the quality atlas".into() });
+    }
     let quality = match &d.quality {
         None => None,
         Some(_) if found < 2 => return Err(FormatError::Field { path: path.clone(), field: "quality".into(), reason: format!("a quality atlas needs format_version 2 or later; this description says {found}") }),
         Some(r) => {
             let atlas = load(r, &QUALITY_CHANNELS.map(|c| (c.to_string(), Kind::F32)), n, "quality")?;
-            let q = VertexQuality { psi: f32_channel(&atlas, 0).to_vec(), psi_p: f32_channel(&atlas, 1).to_vec(), psi_h: f32_channel(&atlas, 2).to_vec() };
+            let directional = match (&d.quality_directions, &d.quality_psi_h) {
+                (None, None) => None,
+                (Some(_), Some(_)) if found < 3 => {
+                    return Err(FormatError::Field { path: path.clone(), field: "quality_directions".into(), reason: format!("directional ψ_h needs format_version 3 or later; this description says {found}") })
+                }
+                (Some(dr), Some(hr)) => {
+                    let da = load(dr, &f(&xyz("D")), dr.elements, "quality_directions")?;
+                    let ha = load(hr, &[("psi_h".to_string(), Kind::F32)], n * dr.elements, "quality_psi_h")?;
+                    Some(DirectionalPsiH { directions: triples(&da, 0), psi_h: f32_channel(&ha, 0).to_vec() })
+                }
+                _ => return Err(FormatError::Field { path: path.clone(), field: "quality_directions".into(), reason: "quality_directions and quality_psi_h come together".into() }),
+            };
+            let q = VertexQuality { psi: f32_channel(&atlas, 0).to_vec(), psi_p: f32_channel(&atlas, 1).to_vec(), psi_h: f32_channel(&atlas, 2).to_vec(), directional };
             q.check(n).map_err(|reason| FormatError::Atlas { path: dir.join(&r.path), field: "quality".into(), reason })?;
             Some(q)
         }

@@ -4,7 +4,8 @@
 //!
 //! - `snapshot.rs`: the SLF as the file holds it, and its evaluation.
 //! - `atlas.rs`: per-element channels as EXR texels.
-//! - `quality.rs`: the optional per-vertex quality atlas (ψ, ψ_p, ψ_h; version 2).
+//! - `quality.rs`: the optional per-vertex quality atlas (ψ, ψ_p, ψ_h; version 2) and
+//!   ψ_h per hemisphere direction (version 3).
 //! - `files.rs`: writing and reading the folder.
 
 mod atlas;
@@ -19,5 +20,5 @@ mod tests;
 pub use atlas::ATLAS_WIDTH;
 pub use error::FormatError;
 pub use files::{read_snapshot, read_snapshot_with_quality, write_snapshot, write_snapshot_with_quality, DESCRIPTION_FILE, FORMAT_NAME, FORMAT_VERSION, OLDEST_FORMAT_VERSION};
-pub use quality::{VertexQuality, PSI_MAX};
+pub use quality::{DirectionalPsiH, VertexQuality, PSI_MAX};
 pub use snapshot::{ModelSnapshot, PartSnapshot, SlfSnapshot, SnapshotGeometry, SvdSnapshot, WlsCellsSnapshot, WlsSnapshot};

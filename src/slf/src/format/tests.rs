@@ -355,3 +355,47 @@ fn a_damaged_or_mismatched_quality_atlas_is_refused_naming_the_file_and_field() 
     let err = write_snapshot_with_quality(dir.path(), &snapshot, Some(&short)).unwrap_err().to_string();
     assert!(err.contains("psi_h") && err.contains(&format!("{n} vertices")), "{err}");
 }
+
+/// ψ_h per hemisphere direction (version 3): stored with the quality atlas, read back
+/// bit for bit, averaging to the stored ψ_h, and giving a ψ that depends on the view.
+#[test]
+fn the_file_keeps_psi_h_per_direction_so_a_viewer_sees_psi_toward_its_eye() {
+    let (snapshot, quality, trackers) = field_with_quality();
+    let n = snapshot.vertex_count();
+    let d = quality.directional.as_ref().expect("file_quality stores ψ_h per direction");
+    let k = d.directions.len();
+    assert_eq!(k, hemisphere_directions(QualityConfig::default().min_cos_view).len());
+    assert_eq!(d.psi_h.len(), n * k);
+    let dir = tempfile::tempdir().unwrap();
+    write_snapshot_with_quality(dir.path(), &snapshot, Some(&quality)).unwrap();
+    let (_, back) = read_snapshot_with_quality(dir.path()).unwrap();
+    assert!(back.as_ref() == Some(&quality), "read back bit for bit, directions included");
+
+    // One position alone: the mean over directions is the stored ψ_h.
+    let one = file_quality(&trackers[..1]).unwrap();
+    let od = one.directional.as_ref().unwrap();
+    for v in 0..n {
+        let mean = od.psi_h[v * k..][..k].iter().map(|h| *h as f64).sum::<f64>() / k as f64;
+        assert!((mean - one.psi_h[v] as f64).abs() < 1e-5, "vertex {v}: {mean} vs {}", one.psi_h[v]);
+    }
+    // Toward the directions it was seen from ψ is lower than toward those it was not.
+    let (mut toward_seen, mut elsewhere) = (0.0, 0.0);
+    for v in 0..n {
+        let (lo, hi) = (0..k).map(|i| one.psi_toward(v, d.directions[i].map(|x| x as f64))).fold((f32::INFINITY, 0f32), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        toward_seen += lo as f64;
+        elsewhere += hi as f64;
+    }
+    assert!(toward_seen < 0.5 * elsewhere, "{toward_seen} vs {elsewhere}");
+
+    // Half of it, or in a version-2 description, is refused.
+    let description = dir.path().join(DESCRIPTION_FILE);
+    let text = std::fs::read_to_string(&description).unwrap();
+    let mut edited: serde_json::Value = serde_json::from_str(&text).unwrap();
+    edited.as_object_mut().unwrap().remove("quality_psi_h");
+    std::fs::write(&description, serde_json::to_string_pretty(&edited).unwrap()).unwrap();
+    let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("quality_directions") && err.contains("together"), "{err}");
+    std::fs::write(&description, text.replace(&format!("\"format_version\": {FORMAT_VERSION}"), "\"format_version\": 2")).unwrap();
+    let err = read_snapshot_with_quality(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("quality_directions") && err.contains("format_version 3"), "{err}");
+}

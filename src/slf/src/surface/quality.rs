@@ -18,12 +18,13 @@
 //! The SLF file stores ψ per vertex without a view ([`QualityTracker::vertex_quality`]):
 //! `ψ_p` as it is, and `ψ̄_h`, the mean of `ψ_h(ω)` over the hemisphere's directions at
 //! least `min_cos_view` above the horizon, uniformly in solid angle (the fixed set
-//! [`hemisphere_directions`]); [`file_quality`] combines camera positions.
+//! [`hemisphere_directions`]), and `ψ_h(ω)` at each of those directions (version 3), from
+//! which a viewer takes ψ toward its eye; [`file_quality`] combines camera positions.
 
 use super::error::SlfError;
 use super::geometry::SurfaceGeometry;
 use super::VertexView;
-use crate::format::VertexQuality;
+use crate::format::{DirectionalPsiH, VertexQuality};
 use crate::wls::{centres, direction_from_disk, Layout};
 
 /// Rings of the concentric layout whose disk points are `ψ̄_h`'s directions.
@@ -73,21 +74,41 @@ pub fn hemisphere_directions(min_cos_view: f64) -> Vec<[f64; 3]> {
 /// `ψ = √(ψ_p² + ψ̄_h²)` of those. The sum is only as good as its worst part: a part
 /// that has not seen a vertex leaves that part's light out there, however well the
 /// others sampled it. `None` without a tracker or when their vertex counts differ.
+///
+/// ψ_h per hemisphere direction goes with it, likewise the largest over `trackers`
+/// (all trackers share the directions when their configs agree; otherwise none is
+/// stored).
 pub fn file_quality<'a>(trackers: impl IntoIterator<Item = &'a QualityTracker>) -> Option<VertexQuality> {
     let mut worst: Option<Vec<(f64, f64)>> = None;
+    let mut directional: Option<(Vec<[f64; 3]>, Vec<f64>)> = None;
+    let mut directions_agree = true;
     for tracker in trackers {
         let q = tracker.vertex_quality();
+        let (directions, psi_h) = tracker.directional_psi_h();
         match &mut worst {
-            None => worst = Some(q),
+            None => {
+                worst = Some(q);
+                directional = Some((directions, psi_h));
+            }
             Some(w) if w.len() == q.len() => {
                 for (a, b) in w.iter_mut().zip(q) {
                     *a = (a.0.max(b.0), a.1.max(b.1));
+                }
+                match &mut directional {
+                    Some((d, h)) if *d == directions => h.iter_mut().zip(psi_h).for_each(|(a, b)| *a = a.max(b)),
+                    _ => directions_agree = false,
                 }
             }
             Some(_) => return None,
         }
     }
-    worst.map(|w| VertexQuality::from_parts(w.into_iter().map(Some)))
+    let mut quality = worst.map(|w| VertexQuality::from_parts(w.into_iter().map(Some)))?;
+    if let (true, Some((directions, psi_h))) = (directions_agree, directional) {
+        if !directions.is_empty() {
+            quality.directional = Some(DirectionalPsiH { directions: directions.iter().map(|d| d.map(|x| x as f32)).collect(), psi_h: psi_h.into_iter().map(|h| h as f32).collect() });
+        }
+    }
+    Some(quality)
 }
 
 impl QualityTracker {
@@ -158,6 +179,13 @@ impl QualityTracker {
                 (self.psi_p[v], psi_h)
             })
             .collect()
+    }
+
+    /// The hemisphere's directions and, per vertex and direction (index
+    /// `vertex · directions + k`), `ψ_h` toward it: what the file stores so a viewer
+    /// shows ψ toward its eye. 1 for a vertex never seen.
+    pub fn directional_psi_h(&self) -> (Vec<[f64; 3]>, Vec<f64>) {
+        (self.hemisphere.clone(), self.nearest_cos.iter().map(|c| self.psi_h(*c)).collect())
     }
 
     /// Per triangle, its corners' mean `ψ` toward `eye_m` (0 where no corner faces it):
