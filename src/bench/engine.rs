@@ -74,7 +74,8 @@ pub fn schedule_error_secs(plan: &Plan, rig: &LoadedRig, runs_root: &Path) -> Re
     let mut committed_at = std::collections::BTreeMap::new();
     // Frames grabbed again (late, or saturated and shortened) take time the plan does
     // not have: per step, from the first rejected frame's start to the used one's, and
-    // the used frame's exposure against the planned one. The schedule is judged without it.
+    // the used frame's exposure against the planned one. The schedule is judged without it,
+    // and without the time skipped probe levels did not take.
     let mut first_rejected = std::collections::BTreeMap::new();
     let mut unplanned_secs: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
     let mut worst: f64 = 0.0;
@@ -90,8 +91,17 @@ pub fn schedule_error_secs(plan: &Plan, rig: &LoadedRig, runs_root: &Path) -> Re
                         *unplanned_secs.entry(e.pose_index).or_insert(0.0) += exposure_start.secs_since(first) + exposure_secs - planned;
                     }
                 }
-                EventData::PoseResult { .. } => {
+                EventData::PoseResult { camera, skipped_patterns, .. } => {
                     committed_at.insert(e.pose_index, e.timestamps.clock);
+                    // Probe levels with nothing to show were not shown or grabbed: the
+                    // plan's show (the projector's latency) and grab (exposure and
+                    // readout) for each, for this camera, were not spent.
+                    let t = &plan.template;
+                    let readout = t.cameras.iter().position(|c| c == camera).and_then(|i| t.readout_secs.get(i)).copied().unwrap_or(0.0);
+                    for p in skipped_patterns {
+                        let exposure = plan.patterns.get(*p).map_or(0.0, |p| p.exposure_secs);
+                        *unplanned_secs.entry(e.pose_index).or_insert(0.0) -= t.projector_latency_secs + exposure + readout;
+                    }
                 }
             },
             Document::Checkpoint(c) => {
