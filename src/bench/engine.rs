@@ -5,7 +5,7 @@
 use crate::bench::figure::{Bound, Figure, Kind};
 use crate::embedded::{SIM_CALIBRATION, SIM_RIG, SIM_RIG_NAME};
 use crate::engine::{ControlAction, ControlRequest, EngineError, ObserverAction};
-use crate::plan::{compile, resolve_rig, CompileOptions, Plan, SequenceSource};
+use crate::plan::{compile, resolve_rig, step_secs, CompileOptions, Plan, SequenceSource, Step};
 use crate::records::{comparable_records, read_journal, Document, EventData, ExitStatus, RealStorage, RunDir};
 use crate::runner::{recover_run, resume_run, start_run, RunError, RunOptions};
 use std::path::Path;
@@ -94,13 +94,12 @@ pub fn schedule_error_secs(plan: &Plan, rig: &LoadedRig, runs_root: &Path) -> Re
                 EventData::PoseResult { camera, skipped_patterns, .. } => {
                     committed_at.insert(e.pose_index, e.timestamps.clock);
                     // Probe levels with nothing to show were not shown or grabbed: the
-                    // plan's show (the projector's latency) and grab (exposure and
-                    // readout) for each, for this camera, were not spent.
-                    let t = &plan.template;
-                    let readout = t.cameras.iter().position(|c| c == camera).and_then(|i| t.readout_secs.get(i)).copied().unwrap_or(0.0);
+                    // plan's show and grab for each, for this camera, were not spent.
+                    let at = crate::plan::View { pan_rad: 0.0, tilt_rad: 0.0 };
                     for p in skipped_patterns {
-                        let exposure = plan.patterns.get(*p).map_or(0.0, |p| p.exposure_secs);
-                        *unplanned_secs.entry(e.pose_index).or_insert(0.0) -= t.projector_latency_secs + exposure + readout;
+                        let not_taken = [Step::ShowPattern { pattern: *p, frame_code: 0 }, Step::Grab { camera: camera.clone(), pattern: *p }];
+                        let secs: f64 = not_taken.iter().map(|s| step_secs(&plan.template, &plan.patterns, at, s)).sum();
+                        *unplanned_secs.entry(e.pose_index).or_insert(0.0) -= secs;
                     }
                 }
             },

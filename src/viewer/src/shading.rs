@@ -68,7 +68,12 @@ pub fn auto_exposure(snapshot: &SlfSnapshot, radiance: &[Option<[f64; 3]>], eye_
 /// part: 1 where the vertex's patch has a view map, 0 where not. Over parts, the most.
 /// Where the view toward `eye_m` falls on vertex `v`'s disk (`None`: behind it).
 fn disk_point(g: &vilcap_slf::format::SnapshotGeometry, v: usize, eye_m: [f64; 3]) -> Option<[f64; 2]> {
-    LocalFrame::from_normal(widen(g.normals[v])).and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m)).and_then(disk_from_direction)
+    local_view(g, v, eye_m).and_then(disk_from_direction)
+}
+
+/// The direction toward `eye_m` in vertex `v`'s local frame (z the normal).
+fn local_view(g: &vilcap_slf::format::SnapshotGeometry, v: usize, eye_m: [f64; 3]) -> Option<[f64; 3]> {
+    LocalFrame::from_normal(widen(g.normals[v])).and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m))
 }
 
 /// `best` raised to each vertex's `raw` density over the 95th percentile of those
@@ -144,9 +149,7 @@ pub fn sampling_density(snapshot: &SlfSnapshot, eye_m: [f64; 3]) -> Vec<f32> {
 /// file's ψ_h per hemisphere direction where it has them, else its stored ψ (also for
 /// a vertex facing away).
 fn psi_toward_eye(snapshot: &SlfSnapshot, quality: &VertexQuality, v: usize, eye_m: [f64; 3]) -> f32 {
-    let g = &snapshot.geometry;
-    let view = LocalFrame::from_normal(widen(g.normals[v])).and_then(|f| f.view_direction(widen(g.positions_m[v]), eye_m));
-    match view {
+    match local_view(&snapshot.geometry, v, eye_m) {
         Some(dir) if dir[2] > 0.0 && quality.directional.is_some() => quality.psi_toward(v, dir),
         _ => quality.psi.get(v).copied().unwrap_or(f32::NAN),
     }

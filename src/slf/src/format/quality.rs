@@ -73,10 +73,8 @@ impl VertexQuality {
     pub fn psi_toward(&self, vertex: usize, view: [f64; 3]) -> f32 {
         let Some(d) = &self.directional else { return self.psi.get(vertex).copied().unwrap_or(f32::NAN) };
         let k = d.directions.len();
-        let nearest = (0..k).max_by(|a, b| {
-            let dot = |i: usize| d.directions[i].iter().zip(&view).map(|(x, y)| *x as f64 * y).sum::<f64>();
-            dot(*a).total_cmp(&dot(*b))
-        });
+        let dot = |u: &[f32; 3]| u.iter().zip(&view).map(|(x, y)| *x as f64 * y).sum::<f64>();
+        let nearest = d.directions.iter().map(dot).enumerate().max_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, _)| i);
         match (nearest, self.psi_p.get(vertex)) {
             (Some(i), Some(p)) => {
                 let h = d.psi_h[vertex * k + i] as f64;
