@@ -82,11 +82,46 @@ pub fn plan_probe_mips(probe: &crate::plan::PlanProbe) -> Result<ProbeMips, Stri
     Ok(ProbeMips::from_prefiltered(&PrefilteredProbe::new(&latlong)))
 }
 
-/// A twin dry run's compositor: the twin's true calibration at the engine's projector
-/// resolution (one region: every pixel at the same scale), the world's kinematics.
-pub fn twin_probe_frames(rig: &vilcap_scene::RigFile, world: &vilcap_scene::world::World, probe: &crate::plan::PlanProbe) -> Result<ProbeFrames, String> {
+/// A compositor from a calibration set, for the RGB of camera `camera`: the screen's
+/// 3-D points (and its flat field `G`, where calibrated), the projector's response, that
+/// camera's mixing `M` and colour transform `C` (where calibrated), the region scale
+/// `S` (calibrated, or the white scale the tables imply), and the pan/tilt kinematics
+/// for the board's pose at each view. A capture composes from the rig's calibration
+/// file; a twin dry run from the twin's true calibration, through this same function.
+/// One region: every pixel at the same scale.
+pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet, camera: &str, probe: &crate::plan::PlanProbe, object_point_board_m: Point3<f64>) -> Result<ProbeFrames, String> {
     use vilcap_illumination::compose::{white_region_scales, RegionGrid};
     use vilcap_illumination::levels::LevelRange;
+    let screen = set.require_screen().map_err(|e| e.to_string())?;
+    let response = set.require_projector_response().map_err(|e| e.to_string())?;
+    let mixing = set.require_mixing(camera).map_err(|e| e.to_string())?;
+    let kinematics = set.require_pan_tilt().map_err(|e| e.to_string())?.clone();
+    let colour = set.camera(camera).and_then(|c| c.colour.as_ref());
+    let pixels = ScreenPixels::from_calibration(screen, set.screen_flat_field.as_ref(), RegionGrid { columns: 1, rows: 1 }).map_err(|e| e.to_string())?;
+    let scales = match &set.region_scales {
+        Some(s) if s.scales_counts_per_sec.len() == 1 => s.scales_counts_per_sec.clone(),
+        Some(s) => {
+            return Err(format!(
+                "{}: region_scales holds {} regions; probe frames are composed on one region",
+                set.source.file,
+                s.scales_counts_per_sec.len()
+            ))
+        }
+        None => white_region_scales(&pixels, mixing, response, colour).map_err(|e| e.to_string())?,
+    };
+    let range = LevelRange::new(probe.level_min, probe.level_max).map_err(|e| e.to_string())?;
+    let setup = ComposeSetup::new(mixing, response, colour, &scales, range).map_err(|e| e.to_string())?;
+    let [yaw, pitch, roll] = probe.rotation_deg;
+    let env = EnvRotation::from_yaw_pitch_roll_deg(yaw, pitch, roll).map_err(|e| e.to_string())?;
+    let mips = plan_probe_mips(probe)?;
+    let board_pose: BoardPose = Box::new(move |v: View| kinematics.world_from_board(v.pan_rad, v.tilt_rad));
+    Ok(ProbeFrames::new(pixels, setup, mips, env, object_point_board_m, board_pose))
+}
+
+/// The twin's true calibration of a rig's `[world]` at the engine's projector
+/// resolution, with the world's pan/tilt kinematics: what a perfect calibration of
+/// that rig would hold.
+pub fn twin_true_calibration(rig: &vilcap_scene::RigFile, world: &vilcap_scene::world::World) -> Result<(vilcap_scene::calibration::CalibrationSet, Point3<f64>), String> {
     use vilcap_twin::rig::{PreparedRig, TruthOptions};
     // The calibration needs the screen and the projector only: light paths the twin
     // cannot render (a plain-simulator run may have them) do not change it.
@@ -97,20 +132,87 @@ pub fn twin_probe_frames(rig: &vilcap_scene::RigFile, world: &vilcap_scene::worl
     let rig_world = crate::twin_world::rig_world(rig, &calibration_world, 1).map_err(|e| e.to_string())?;
     let object_point_board_m = Point3::from(rig_world.object.as_ref().map_or([0.0; 3], |o| o.reference_point_board_m));
     let prepared = PreparedRig::new(rig_world).map_err(|e| e.to_string())?;
-    let truth = prepared
+    let mut truth = prepared
         .true_calibration(&TruthOptions { rig_name: rig.name.clone(), counts_per_sec_per_radiance_rel: 1.0, ..Default::default() })
         .map_err(|e| e.to_string())?;
-    let screen = truth.screen.as_ref().ok_or("the twin's truth has no screen")?;
-    let response = truth.projector_response.as_ref().ok_or("the twin's truth has no projector response")?;
-    let mixing = truth.cameras.first().and_then(|c| c.mixing.as_ref()).ok_or("the twin's truth has no mixing (no camera)")?;
-    let pixels = ScreenPixels::from_calibration(screen, truth.screen_flat_field.as_ref(), RegionGrid { columns: 1, rows: 1 }).map_err(|e| e.to_string())?;
-    let scales = white_region_scales(&pixels, mixing, response, None).map_err(|e| e.to_string())?;
-    let range = LevelRange::new(probe.level_min, probe.level_max).map_err(|e| e.to_string())?;
-    let setup = ComposeSetup::new(mixing, response, None, &scales, range).map_err(|e| e.to_string())?;
-    let [yaw, pitch, roll] = probe.rotation_deg;
-    let env = EnvRotation::from_yaw_pitch_roll_deg(yaw, pitch, roll).map_err(|e| e.to_string())?;
-    let mips = plan_probe_mips(probe)?;
-    let world = world.clone();
-    let board_pose: BoardPose = Box::new(move |v: View| world.world_from_board(v.pan_rad, v.tilt_rad));
-    Ok(ProbeFrames::new(pixels, setup, mips, env, object_point_board_m, board_pose))
+    truth.pan_tilt = Some(world.spec.pan_tilt.kinematics());
+    Ok((truth, object_point_board_m))
+}
+
+/// A twin dry run's compositor: the twin's true calibration (`twin_true_calibration`)
+/// for its first camera, composed for the world's object centre unless the probe names
+/// a point.
+pub fn twin_probe_frames(rig: &vilcap_scene::RigFile, world: &vilcap_scene::world::World, probe: &crate::plan::PlanProbe) -> Result<ProbeFrames, String> {
+    let (truth, object_centre) = twin_true_calibration(rig, world)?;
+    let camera = truth.cameras.first().map(|c| c.name.clone()).ok_or("the twin's truth has no camera")?;
+    let object_point = probe.object_point_board_m.map_or(object_centre, Point3::from);
+    calibration_probe_frames(&truth, &camera, probe, object_point)
+}
+
+/// A capture's compositor: the calibration file `rig` names, in the folder the rig was
+/// loaded from, which must hash as the plan recorded; for the plan's first camera,
+/// composed for `[probe].object_point_board_m` (the board's origin when absent).
+pub fn capture_probe_frames(rig: &vilcap_scene::RigFile, rig_folder: Option<&std::path::Path>, plan: &crate::plan::Plan, probe: &crate::plan::PlanProbe) -> Result<ProbeFrames, String> {
+    use vilcap_scene::calibration::CalibrationSet;
+    let folder = rig_folder.ok_or_else(|| format!("rig {}: it is embedded in the binary and has no calibration file to compose the probe from", rig.name))?;
+    let path = folder.join(&rig.calibration_file);
+    let set = CalibrationSet::load(&path).map_err(|e| e.to_string())?;
+    if set.source.file_sha256.as_ref() != Some(&plan.calibration_sha256) {
+        return Err(format!("{}: it no longer hashes to {}, the calibration the run was planned with", path.display(), plan.calibration_sha256));
+    }
+    set.check_matches_rig(rig).map_err(|f| format!("{}: {f}", path.display()))?;
+    let camera = plan.template.cameras.first().ok_or("the plan has no camera")?;
+    let object_point = probe.object_point_board_m.map_or(Point3::origin(), Point3::from);
+    calibration_probe_frames(&set, camera, probe, object_point).map_err(|e| format!("composing the probe: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
+    use crate::plan::PlanProbe;
+    use vilcap_scene::calibration::CalibrationSet;
+
+    fn sky(object_point_board_m: Option<[f64; 3]>) -> PlanProbe {
+        PlanProbe { source: "sky".into(), rotation_deg: [10.0, 0.0, 0.0], scale: 1.0, level_min: -1, level_max: 1, latlong_width_px: 64, object_point_board_m }
+    }
+
+    /// A capture reads what a calibration step wrote: the twin's truth saved as a file
+    /// and loaded again composes the twin's own frames, bit for bit.
+    #[test]
+    fn a_calibration_file_composes_what_the_twin_truth_composes() {
+        let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
+        let world = rig.world.as_ref().unwrap();
+        let probe = sky(None);
+        let mut twin = twin_probe_frames(&rig.rig, world, &probe).unwrap();
+        let (truth, centre) = twin_true_calibration(&rig.rig, world).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let saved = truth.save(dir.path(), "calibration").unwrap();
+        let loaded = CalibrationSet::load(&saved.toml_path).unwrap();
+        let camera = loaded.cameras[0].name.clone();
+        let mut from_file = calibration_probe_frames(&loaded, &camera, &probe, centre).unwrap();
+        let view = View { pan_rad: 0.4, tilt_rad: 0.1 };
+        let (w, h) = (rig.rig.projector.width_px, rig.rig.projector.height_px);
+        for level in [-1, 0] {
+            let a = twin.compose(level, view, w, h).unwrap();
+            let b = from_file.compose(level, view, w, h).unwrap();
+            assert!(a.iter().any(|v| *v > 0.0), "level {level} shows something");
+            assert_eq!(a, b, "level {level}");
+        }
+        // The probe's object point is used: another point composes another frame.
+        let mut moved = calibration_probe_frames(&loaded, &camera, &sky(Some([0.0, 0.0, 0.3])), Point3::new(0.0, 0.0, 0.3)).unwrap();
+        assert_ne!(moved.compose(0, view, w, h).unwrap(), twin.compose(0, view, w, h).unwrap());
+    }
+
+    #[test]
+    fn a_calibration_without_kinematics_is_refused_naming_the_table() {
+        let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
+        let (mut truth, centre) = twin_true_calibration(&rig.rig, rig.world.as_ref().unwrap()).unwrap();
+        truth.pan_tilt = None;
+        let camera = truth.cameras[0].name.clone();
+        let Err(e) = calibration_probe_frames(&truth, &camera, &sky(None), centre) else { panic!("composed without kinematics") };
+        assert!(e.contains("pan_tilt"), "{e}");
+        let Err(e) = calibration_probe_frames(&truth, "nobody", &sky(None), centre) else { panic!("composed for a camera the set does not hold") };
+        assert!(e.contains("nobody"), "{e}");
+    }
 }

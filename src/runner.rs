@@ -248,14 +248,12 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
         Some(state) => state.pan_tilt,
         None => park_position(&rig.rig),
     };
-    if !dry_run && plan.probe.is_some() {
-        return Err(RunError::Rig(format!(
-            "rig {}: probe patterns on a real rig need its screen, flat-field, response and mixing calibration, which this build does not read yet; dry-run it on the twin",
-            rig.rig.name
-        )));
-    }
+    // A capture composes its probe frames from the rig's calibration file, before
+    // anything moves (a missing table stops it here, naming the file and the table).
+    let capture_composer = capture_composer(&rig.rig, rig.folder.as_deref(), plan, dry_run)?;
     let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref(), slf_run: Some(&run) };
-    let devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
+    let mut devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
+    devices.composer = devices.composer.or(capture_composer);
     tracing::info!("{}", if dry_run { format!("dry run on {}", simulator.describe()) } else { "capture on the rig's devices".to_string() });
     let name = run.name.clone();
     let (setup, sim, clock) = setup(run.clone(), plan.clone(), rig.rig.clone(), devices, dry_run, opts);
@@ -340,7 +338,26 @@ fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64
         // ... and only a resumed run goes on building its SLF.
         slf_run: opts.is_some().then_some(run),
     };
-    devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))
+    // A resumed capture composes from the calibration it was planned with.
+    let capture_composer = match opts {
+        Some(_) => capture_composer(rig, plan_file.rig_folder.as_deref(), &plan_file.plan, plan_file.dry_run)?,
+        None => None,
+    };
+    let mut devices = devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))?;
+    devices.composer = devices.composer.or(capture_composer);
+    Ok(devices)
+}
+
+/// A capture's probe compositor (`probe_frames::capture_probe_frames`); `None` for a
+/// dry run (its simulator composes) or a plan without a probe.
+fn capture_composer(rig: &RigFile, folder: Option<&Path>, plan: &Plan, dry_run: bool) -> Result<Option<Box<dyn crate::engine::PatternComposer>>, RunError> {
+    let Some(probe) = plan.probe.as_ref().filter(|_| !dry_run) else { return Ok(None) };
+    let frames = crate::probe_frames::capture_probe_frames(rig, folder, plan, probe).map_err(|e| RunError::Rig(format!("rig {}: {e}", rig.name)))?;
+    match &frames.cpu_reason {
+        None => tracing::info!("probe frames composed by shaders/compose.wgsl from {}", rig.calibration_file),
+        Some(why) => tracing::warn!("probe frames composed by the CPU reference of shaders/compose.wgsl (no GPU: {why}) from {}", rig.calibration_file),
+    }
+    Ok(Some(Box::new(frames)))
 }
 
 /// Close a crashed run's records (torn last line, partial pose, orphaned files) and

@@ -12,6 +12,8 @@ use vilcap_scene::{InputError, InputErrorKind};
 /// The built-in procedural sky's name in `[probe].source`.
 pub const SKY_SOURCE: &str = "sky";
 const DEFAULT_LATLONG_WIDTH_PX: usize = 1024;
+/// An object's centre lies on the board, not metres away from it.
+const MAX_OBJECT_POINT_M: f64 = 2.0;
 
 fn fault(faults: Faults, kind: InputErrorKind, key: &str, reason: String) -> InputError {
     faults.whole(kind, reason).field(format!("probe.{key}"))
@@ -33,6 +35,11 @@ pub fn check_probe(file: &SequenceFile, folder: Option<&Path>, patterns: &[Patte
     let latlong_width_px = probe.latlong_width_px.unwrap_or(DEFAULT_LATLONG_WIDTH_PX);
     if !(8..=8192).contains(&latlong_width_px) || latlong_width_px % 2 != 0 {
         return Err(fault(faults, InvalidValue, "latlong_width_px", format!("{latlong_width_px}: an even width in 8 ..= 8192")));
+    }
+    if let Some(p) = probe.object_point_board_m {
+        if !p.iter().all(|c| c.is_finite() && c.abs() <= MAX_OBJECT_POINT_M) {
+            return Err(fault(faults, InvalidValue, "object_point_board_m", format!("{p:?}: metres on the board, finite and within {MAX_OBJECT_POINT_M} m of its origin")));
+        }
     }
     let source = if probe.source == SKY_SOURCE {
         SKY_SOURCE.to_string()
@@ -58,5 +65,5 @@ pub fn check_probe(file: &SequenceFile, folder: Option<&Path>, patterns: &[Patte
             format!("the pattern weights sum to {sum}, not 0: with probe patterns the black frames' weights must cancel the lit ones' (Σw = 0), or the black light stays in H"),
         ).field("patterns"));
     }
-    Ok(Some(PlanProbe { source, rotation_deg, scale, level_min: lo, level_max: hi, latlong_width_px }))
+    Ok(Some(PlanProbe { source, rotation_deg, scale, level_min: lo, level_max: hi, latlong_width_px, object_point_board_m: probe.object_point_board_m }))
 }

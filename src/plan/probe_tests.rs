@@ -55,3 +55,15 @@ fn bad_levels_and_scales_are_refused() {
     assert_eq!(fx.error(&base_with(WHITE, &PROBE.replace("levels = [-1, 1]", "levels = [2, -1]"))).kind, K::InvalidValue);
     assert_eq!(fx.error(&base_with(WHITE, &PROBE.replace("levels = [-1, 1]", "levels = [-1, 1]\nscale = -2.0"))).kind, K::InvalidValue);
 }
+
+#[test]
+fn the_object_point_is_kept_and_a_far_or_non_finite_one_is_refused() {
+    let fx = Fixture::new();
+    let at = |p: &str| base_with(WHITE, &PROBE.replace("levels = [-1, 1]", &format!("levels = [-1, 1]\nobject_point_board_m = {p}")));
+    let plan = fx.compile(&at("[0.0, 0.01, 0.12]"), true).expect("compiles");
+    assert_eq!(plan.probe.unwrap().object_point_board_m, Some([0.0, 0.01, 0.12]));
+    let err = fx.error(&at("[0.0, 0.0, 30.0]"));
+    assert_eq!(err.kind, K::InvalidValue, "{err}");
+    assert!(err.to_string().contains("object_point_board_m"), "{err}");
+    assert_eq!(fx.error(&at("[0.0, nan, 0.1]")).kind, K::InvalidValue);
+}

@@ -60,6 +60,11 @@ pub struct ProbeEntry {
     /// The lat-long width the probe is resampled to (default 1024).
     #[serde(default)]
     pub latlong_width_px: Option<usize>,
+    /// The point on the board the probe is composed for (the object's centre), metres
+    /// in the board frame. Absent: the twin's object centre in a dry run, the board's
+    /// origin in a capture.
+    #[serde(default)]
+    pub object_point_board_m: Option<[f64; 3]>,
 }
 
 fn default_grab_timeout_secs() -> f64 {

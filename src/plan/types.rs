@@ -67,6 +67,9 @@ pub struct PlanProbe {
     pub level_min: i32,
     pub level_max: i32,
     pub latlong_width_px: usize,
+    /// `[probe].object_point_board_m`, as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object_point_board_m: Option<[f64; 3]>,
 }
 
 /// The per-pose program, the same for every view: settle, then per camera and pattern

@@ -33,6 +33,11 @@ fn write_rig(root: &Path, pan_tilt_table: &str, projector_driver: &str) {
     std::fs::create_dir_all(&dir).unwrap();
     let calibration = b"format_version = 1\nrig = \"bench\"\n";
     std::fs::write(dir.join("calibration.toml"), calibration).unwrap();
+    write_rig_file(&dir, pan_tilt_table, projector_driver, &ContentHash::of(calibration));
+}
+
+/// The rig file of `write_rig`, naming `calibration.toml` by `calibration_sha256`.
+fn write_rig_file(dir: &Path, pan_tilt_table: &str, projector_driver: &str, calibration_sha256: &ContentHash) {
     let rig = format!(
         r#"format_version = 1
 name = "bench"
@@ -69,7 +74,7 @@ readout_secs = 0.005
 position_m = [0.0, -1.0, 0.3]
 forward = [0.0, 1.0, -0.3]
 "#,
-        ContentHash::of(calibration)
+        calibration_sha256
     );
     std::fs::write(dir.join("rig.toml"), rig).unwrap();
 }
@@ -128,4 +133,107 @@ fn a_capture_drives_the_dynamixel_simulator_through_the_real_driver() {
     let wire = std::fs::read_to_string(run.join("wire.log")).unwrap();
     assert!(wire.contains("FF FF FD 00"), "Protocol 2.0 packets are on the wire");
     assert!((sim.present_position(1).unwrap() - 2048).abs() <= 2, "pan parked at zero");
+}
+
+const PLAIN_PAN_TILT: &str = "driver = \"sim\"\npan_min_deg = -150.0\npan_max_deg = 150.0\ntilt_min_deg = -45.0\ntilt_max_deg = 30.0\nmax_speed_deg_per_sec = 60.0\nmax_accel_deg_per_sec2 = 120.0";
+
+const PROBE_SEQUENCE: &str = r#"format_version = 1
+name = "probe-capture"
+rig = "bench"
+seed = 4
+settle_secs = 0.05
+speed_deg_per_sec = 20.0
+accel_deg_per_sec2 = 80.0
+
+[probe]
+source = "sky"
+levels = [0, 0]
+latlong_width_px = 64
+
+[[patterns]]
+name = "level 0"
+probe_level = 0
+exposure_secs = 0.05
+weight = 1.0
+
+[[patterns]]
+name = "black"
+drive = [0.0, 0.0, 0.0]
+exposure_secs = 0.05
+weight = -1.0
+
+[[segments]]
+kind = "views"
+views_deg = [[-6.0, 0.0], [6.0, 3.0]]
+"#;
+
+/// A calibration of the bench rig as a perfect calibration would hold it: the twin's
+/// truth for a 64 × 48 projector (screen, projector response, cam0's mixing), ideal
+/// pan/tilt kinematics; `keep_screen` false leaves the screen out.
+fn save_bench_calibration(dir: &Path, keep_screen: bool) -> ContentHash {
+    use vilcap_twin::rig::{PreparedRig, RigWorld, TruthOptions};
+    let world = RigWorld {
+        projector: RigWorld::default_projector(64, 48).unwrap(),
+        cameras: vec![RigWorld::default_camera("cam0", 32, 24, 0.6, [0.35, 0.92, -0.25]).unwrap()],
+        ..RigWorld::default()
+    };
+    let mut set = PreparedRig::new(world)
+        .unwrap()
+        .true_calibration(&TruthOptions { rig_name: "bench".into(), counts_per_sec_per_radiance_rel: 1.0, ..Default::default() })
+        .unwrap();
+    set.pan_tilt = Some(vilcap_scene::calibration::PanTiltKinematics::ideal());
+    if !keep_screen {
+        set.screen = None;
+    }
+    set.save(dir, "calibration").unwrap().content_hash
+}
+
+#[test]
+fn a_capture_composes_its_probe_frames_from_the_rig_calibration_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let hash = save_bench_calibration(&dir, true);
+    write_rig_file(&dir, PLAIN_PAN_TILT, "sim", &hash);
+    let seq = tmp.path().join("probe-capture.toml");
+    std::fs::write(&seq, PROBE_SEQUENCE).unwrap();
+    let runs = tmp.path().join("runs");
+    let out = vilcap_cmd_in(&runs, tmp.path(), &["capture", seq.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "capture: {}", String::from_utf8_lossy(&out.stderr));
+    let run = only_run(&runs);
+    let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap();
+    assert!(journal.lines().last().unwrap().contains("\"exit_status\":\"done\""), "{journal}");
+    // H = level 0 − black: the plain simulated camera (coupled to the plain simulated
+    // projector) sees each frame's mean drive, so H follows the composed sky (0.3 … 1
+    // at level 0): about 18 000 counts/s here, against a black frame's noise of tens.
+    let means: Vec<f64> = journal
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|d| d.pointer("/data/mean_value").and_then(|v| v.as_f64()))
+        .collect();
+    eprintln!("pose means {means:?}");
+    assert_eq!(means.len(), 2, "a pose result per pose: {journal}");
+    assert!(means.iter().all(|m| *m > 1000.0), "the sky lit both poses: {means:?}");
+    // The sky is shown at level 0 at both poses (not skipped: it is not black there).
+    let probe_frames = journal.lines().filter(|l| l.contains("\"kind\":\"frame\"") && l.contains("\"pattern\":0,")).count();
+    assert!(probe_frames >= 2, "a probe frame per pose: {journal}");
+}
+
+#[test]
+fn a_probe_capture_on_a_calibration_without_a_screen_stops_before_moving_naming_file_and_table() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let hash = save_bench_calibration(&dir, false);
+    write_rig_file(&dir, PLAIN_PAN_TILT, "sim", &hash);
+    let seq = tmp.path().join("probe-capture.toml");
+    std::fs::write(&seq, PROBE_SEQUENCE).unwrap();
+    let runs = tmp.path().join("runs");
+    let out = vilcap_cmd_in(&runs, tmp.path(), &["capture", seq.to_str().unwrap()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("calibration.toml") && err.contains("screen"), "names the file and the table: {err}");
+    let run = only_run(&runs);
+    let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap_or_default();
+    assert!(!journal.contains("\"kind\":\"frame\""), "nothing was shown or grabbed: {journal}");
 }
