@@ -1,7 +1,8 @@
 //! The digital twin's figures: the sensor's noise model on raw photosites; the
 //! ground-truth renderer's furnace test, the materials' directional albedo, the probe
 //! convention seen in a mirrored sphere, the Reference mode's own integration error and
-//! the Preview mode's error and speed; the near-field rig renderer's checks.
+//! the Preview mode's error and speed; the near-field rig renderer's checks, a corner
+//! screen's wall-to-wall light (path depth 2) among them.
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use vilcap_twin::ground_truth as gt;
@@ -52,6 +53,12 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         let reference = rig_checks::render_vs_reference_check(&RigRenderOptions::default()).map_err(|e| e.to_string())?;
         out.push(Figure::new("render_rel_error_vs_reference", reference.render_rel_error_vs_reference, "ratio", Bound::AtMost(0.005), Kind::Accuracy));
         out.push(Figure::new("render_error_vs_reference_sigma", reference.render_error_vs_reference_sigma, "sigma", Bound::AtMost(0.3), Kind::Accuracy));
+        // Path depth 2 on a corner screen: one wall lit by the other, against the exact
+        // sum over the other wall's pixel quads.
+        let walls = rig_checks::interwall_check().map_err(|e| e.to_string())?;
+        out.push(Figure::new("interwall_rel_error", walls.interwall_rel_error, "ratio", Bound::AtMost(rig_checks::INTERWALL_BOUND_REL), Kind::Accuracy));
+        out.push(Figure::new("interwall_near_fold_rel_error", walls.near_fold_rel_error, "ratio", Bound::Reported, Kind::Accuracy));
+        out.push(Figure::new("interwall_second_order_share", walls.second_order_share, "ratio", Bound::Reported, Kind::Accuracy));
     }
     if timing {
         let preview = gt::ground_truth_preview_secs(PREVIEW_TIMING_SIZE_PX).map_err(|e| e.to_string())?;

@@ -9,7 +9,7 @@ use vilcap_scene::world::{rotation_from_forward_up, ScreenShape, World};
 use vilcap_twin::geometry::Camera;
 use vilcap_twin::rig::{
     BoxOccluder, Flare, LightPaths, ProjectorConfig, RigCamera, RigError, RigObject, RigSurface, RigWorld, ScreenConfig, ScreenPanel,
-    ScreenReflectance, Spreading,
+    ScreenReflectance, Spreading, MAX_PATH_DEPTH,
 };
 
 /// Why a rig's world cannot be rendered by the twin.
@@ -38,19 +38,23 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
     let spec = &world.spec;
 
     let lp = &spec.light_paths;
-    if lp.path_depth > 1 {
-        return Err(not_modelled(
-            "world.light_paths.path_depth",
-            &format!("{} asks for bounces; the twin renders path depth 1 (screen → object → camera); set path_depth = 1", lp.path_depth),
-        ));
-    }
     for (on, key) in [(lp.object_interreflection, "object_interreflection"), (lp.board_bounce, "board_bounce"), (lp.room_bounce, "room_bounce")] {
         if on {
-            return Err(not_modelled(&format!("world.light_paths.{key}"), "the twin renders direct light only (path depth 1); set it to false"));
+            return Err(not_modelled(
+                &format!("world.light_paths.{key}"),
+                "the twin renders the screen's light and a corner screen's walls lighting each other, not this; set it to false",
+            ));
         }
     }
-    if lp.corner_interreflection && spec.screen.shape() == ScreenShape::Corner {
-        return Err(not_modelled("world.light_paths.corner_interreflection", "the twin does not render one wall lighting the other yet; set it to false"));
+    if !(1..=MAX_PATH_DEPTH).contains(&lp.path_depth) {
+        return Err(invalid("world.light_paths.path_depth", format!("{}: the twin renders paths of 1 ..= {MAX_PATH_DEPTH} reflections", lp.path_depth)));
+    }
+    let corner = spec.screen.shape() == ScreenShape::Corner;
+    if corner && lp.corner_interreflection && lp.path_depth < 2 {
+        return Err(invalid(
+            "world.light_paths.path_depth",
+            "1 with corner_interreflection on: one wall lighting the other is a path of depth 2 (set path_depth ≥ 2, or corner_interreflection = false)".into(),
+        ));
     }
     if spec.sphere.is_some() {
         return Err(not_modelled("world.sphere", "the twin's renderer holds a mirror sphere fixed in the rig frame; one on the board is not modelled yet"));
@@ -74,6 +78,7 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         panels,
         reflectance: ScreenReflectance {
             mean_rel: rho_mean,
+            channel_ratio_rel: rho.map(|r| r / rho_mean),
             texture_amplitude_rel: spec.screen.texture_amplitude_fraction,
             fine_cell_m: spec.screen.texture_scale_m,
             coarse_cell_m: 7.0 * spec.screen.texture_scale_m,
@@ -136,7 +141,8 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         object: Some(object),
         mirror_sphere: None,
         board: None,
-        light_paths: LightPaths::default(),
+        // On a flat screen corner_interreflection means nothing.
+        light_paths: LightPaths { corner_interreflection: corner && lp.corner_interreflection, path_depth: lp.path_depth, ..LightPaths::default() },
     };
     rig_world.validate().map_err(|source| TwinWorldError::Renderer { rig: name.clone(), source })?;
     Ok(rig_world)

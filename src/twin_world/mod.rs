@@ -20,13 +20,15 @@
 //!   the twin camera (`TwinCameraConfig::vignetting_at_corner`).
 //! - Object: the resolved mesh (already in the board frame) and material; its
 //!   reference point `o_B` is the centre of its bounding sphere. No board is rendered.
-//! - Light paths: black level, flare and spreading follow their switches. The renderer
-//!   renders path depth 1 only, so a world that asks for more is **refused** with the
-//!   field and the reason (`TwinWorldError::NotModelled`): `path_depth` above 1,
-//!   `object_interreflection`, `board_bounce`, `room_bounce`, and
-//!   `corner_interreflection` on a corner screen (on a flat screen it means nothing).
-//!   Refused rather than switched off so an image never claims light it lacks; the
-//!   rig files that run on the twin state `path_depth = 1` with those switches off.
+//! - Light paths: black level, flare and spreading follow their switches. A corner
+//!   screen's walls lighting each other (`corner_interreflection`) are rendered up to
+//!   `path_depth` (depth 2 is one wall lit by the other; vilcap-twin `rig/interwall.rs`),
+//!   and need `path_depth` ≥ 2; on a flat screen the switch means nothing. What the
+//!   renderer does not model is **refused** with the field and the reason
+//!   (`TwinWorldError::NotModelled`): `object_interreflection`, `board_bounce`,
+//!   `room_bounce`. Refused rather than switched off so an image never claims light it
+//!   lacks; the rig files that run on the twin state those switches off. A
+//!   `path_depth` above what the switches that are on can use renders what they give.
 //!   A mirror sphere on the board (`[world.sphere]`) is refused too: the renderer's
 //!   sphere is fixed in the rig frame.
 //! - The lamp (`lamp_warmup_secs`, `lamp_warmup_start_fraction`,

@@ -16,9 +16,13 @@ fn sim_rig() -> LoadedRig {
 fn bounces_the_renderer_does_not_model_are_refused_with_the_field() {
     let rig = sim_rig();
     let mut world = rig.world.clone().unwrap();
+    // Deeper paths are rendered as far as the twin models them (a flat screen has no
+    // wall-to-wall light, so depth 3 renders what depth 1 does).
     world.spec.light_paths.path_depth = 3;
+    assert!(rig_world(&rig.rig, &world, 4).is_ok());
+    world.spec.light_paths.path_depth = 99;
     let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
-    assert!(e.starts_with("rig sim: world.light_paths.path_depth: 3 asks for bounces"), "{e}");
+    assert!(e.contains("world.light_paths.path_depth"), "{e}");
     world.spec.light_paths.path_depth = 1;
     world.spec.light_paths.object_interreflection = true;
     let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
@@ -74,4 +78,29 @@ fn uniform_frames_from_the_white_render_equal_direct_renders() {
     let filtered = render(Some(&frame(FrameContent::Pixels(pixels))));
     let worst = shortcut.pixels().iter().zip(filtered.pixels()).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs())).fold(0.0, f64::max);
     assert!(worst <= 2e-6 * peak, "box-filtered uniform pixels vs uniform: {worst} (peak {peak})");
+}
+
+#[test]
+fn a_corner_screens_wall_light_reaches_the_renderer_at_path_depth_two() {
+    let rig = sim_rig();
+    let mut world = rig.world.clone().unwrap();
+    world.spec.screen.shape = "corner".into();
+    world.spec.screen.corner_angle_deg = 90.0;
+    world.spec.light_paths.corner_interreflection = true;
+    world.spec.light_paths.path_depth = 1;
+    let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
+    assert!(e.contains("world.light_paths.path_depth") && e.contains("depth 2"), "{e}");
+    world.spec.light_paths.path_depth = 2;
+    let rw = rig_world(&rig.rig, &world, 4).unwrap();
+    assert_eq!(rw.light_paths.wall_bounces(rw.screen.panels.len()), 1);
+    // The walls' light adds to a uniform frame's screen radiance near the fold.
+    let on = vilcap_twin::rig::PreparedRig::new(rw.clone()).unwrap();
+    let mut off_world = rw;
+    off_world.light_paths.corner_interreflection = false;
+    let off = vilcap_twin::rig::PreparedRig::new(off_world).unwrap();
+    let frame = vilcap_twin::rig::DriveFrame::Uniform([1.0; 3]);
+    let (a, b) = (on.screen_radiance(&frame).unwrap(), off.screen_radiance(&frame).unwrap());
+    let sum = |r: &vilcap_twin::rig::ScreenRadiance| r.radiance_rel.iter().map(|l| l[1]).sum::<f64>();
+    let gain = sum(&a) / sum(&b);
+    assert!(gain > 1.02 && gain < 1.5, "the walls add light: {gain}");
 }

@@ -68,6 +68,7 @@
 mod emitters;
 mod error;
 mod intercept;
+mod interwall;
 mod mirror;
 pub(crate) mod polygon;
 mod prepared;
@@ -93,7 +94,7 @@ pub use scene::conductor_fresnel;
 pub use screen::{compute_footprints, reflectance_at, Footprint, ScreenFootprints};
 pub use truth::TruthOptions;
 pub use world::{
-    body_behind, knee_response, BoardPlane, BoxOccluder, Flare, LightPaths, MirrorSphere, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, ScreenConfig,
+    body_behind, knee_response, BoardPlane, BoxOccluder, Flare, LightPaths, MirrorSphere, MAX_PATH_DEPTH, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, ScreenConfig,
     ScreenPanel, ScreenReflectance, Spreading,
 };
 

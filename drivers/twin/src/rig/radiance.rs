@@ -149,6 +149,8 @@ pub(crate) struct ScreenTables {
     spread_gain: Vec<f64>,
     /// A frame's M g(v) in f32 (spreading on), reused across frames.
     light: super::render::Scratch<f32>,
+    /// A corner screen's wall-to-wall light (interwall.rs), where the paths take it.
+    pub(crate) interwall: Option<super::interwall::InterwallTables>,
 }
 
 impl ScreenTables {
@@ -157,7 +159,8 @@ impl ScreenTables {
         let spread = (s.enabled && s.fraction_rel > 0.0 && footprints.mean_full_area_m2 > 0.0)
             .then(|| super::spread::SpreadTables::new(footprints, gain, s.sigma_m / footprints.mean_full_area_m2.sqrt(), s.fraction_rel));
         let spread_gain = spread.as_ref().map_or_else(|| gain.to_vec(), |t| t.spread_gain().to_vec());
-        ScreenTables { response: ResponseTable::new(world), spread, spread_gain, light: Default::default() }
+        let interwall = super::interwall::InterwallTables::new(world, footprints);
+        ScreenTables { response: ResponseTable::new(world), spread, spread_gain, light: Default::default(), interwall }
     }
 }
 
@@ -184,7 +187,7 @@ pub(crate) fn screen_radiance_with(world: &RigWorld, footprints: &Arc<ScreenFoot
     let m = &p.mixing_camera_from_projector;
     let black = if p.black_enabled { mat_vec(m, p.black_leak_rel) } else { [0.0; 3] };
     let flare_of = |mean: [f64; 3]| if p.flare.enabled { mean.map(|c| c * p.flare.fraction_rel) } else { [0.0; 3] };
-    let radiance = match frame {
+    let mut radiance = match frame {
         DriveFrame::Uniform(v) => {
             check(0, v)?;
             // S is linear and the light is G(p) times one colour: S[G] times it.
@@ -267,5 +270,8 @@ pub(crate) fn screen_radiance_with(world: &RigWorld, footprints: &Arc<ScreenFoot
             radiance
         }
     };
+    if let Some(t) = &tables.interwall {
+        t.add_bounces(&mut radiance, w as usize);
+    }
     Ok(ScreenRadiance { footprints: footprints.clone(), radiance_rel: radiance })
 }

@@ -650,3 +650,24 @@ fn an_intercepted_rectangle_must_be_a_rectangle() {
     w.projector.intercepted = vec![InterceptedRect { x0_px: 5.0, y0_px: 0.0, x1_px: 2.0, y1_px: 1.0 }];
     assert_eq!(field_of(w.validate().unwrap_err()), "projector.intercepted[0]");
 }
+
+#[test]
+fn a_corner_screens_walls_light_each_other_as_the_exact_sum_says() {
+    let c = crate::rig::checks::interwall_check().unwrap();
+    eprintln!("{c:?}");
+    assert!(c.samples > 50, "{c:?}");
+    assert!(c.interwall_rel_error < crate::rig::checks::INTERWALL_BOUND_REL, "{c:?}");
+    // A 90° corner of white walls adds a few per cent; each further order less again.
+    assert!(c.second_order_share > 0.01 && c.second_order_share < 0.5, "{c:?}");
+    assert!(c.third_over_second > 0.0 && c.third_over_second < 0.5, "{c:?}");
+}
+
+#[test]
+fn wall_light_needs_a_path_of_depth_two_and_a_bounded_depth() {
+    let mut w = crate::rig::checks::corner_world(2, 8).unwrap();
+    assert!(w.validate().is_ok());
+    w.light_paths.path_depth = 1;
+    assert!(field_of(w.validate().unwrap_err()).contains("path_depth"));
+    w.light_paths.path_depth = 99;
+    assert!(field_of(w.validate().unwrap_err()).contains("path_depth"));
+}

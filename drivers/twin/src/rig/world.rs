@@ -29,7 +29,11 @@ pub struct ScreenPanel {
 /// screen's weave and blemishes).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScreenReflectance {
+    /// ρ averaged over the camera channels (the per-channel ratio is folded into M).
     pub mean_rel: f64,
+    /// ρ_c / mean_rel per camera channel: light reflected off the screen a second time
+    /// (one wall onto the other) takes this ratio again.
+    pub channel_ratio_rel: [f64; 3],
     /// Peak relative deviation; ρ = mean · (1 + amplitude · t), t ∈ [−1, 1].
     pub texture_amplitude_rel: f64,
     pub fine_cell_m: f64,
@@ -90,7 +94,7 @@ impl ScreenConfig {
 
 impl Default for ScreenReflectance {
     fn default() -> Self {
-        ScreenReflectance { mean_rel: 0.85, texture_amplitude_rel: 0.04, fine_cell_m: 0.003, coarse_cell_m: 0.021, seed: 0x5C4EE7 }
+        ScreenReflectance { mean_rel: 0.85, channel_ratio_rel: [1.0; 3], texture_amplitude_rel: 0.04, fine_cell_m: 0.003, coarse_cell_m: 0.021, seed: 0x5C4EE7 }
     }
 }
 
@@ -201,16 +205,32 @@ pub struct BoardPlane {
     pub albedo_rel: [f64; 3],
 }
 
-/// Switches for every light-path term. Only depth 1 (screen → surface → camera, plus
-/// screen → mirror → camera) is modelled; the interreflection switches exist so a
-/// world can say what it wants, and `validate` refuses them when on.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// Switches for light paths beyond the direct one, and the path depth: the number of
+/// reflections between the projector and the camera. Depth 1 is screen → surface →
+/// camera (and screen → mirror → camera); a corner screen's walls lighting each other
+/// (interwall.rs) add depths 2 … `path_depth` (screen → screen → … → surface). The
+/// object's own interreflection and the board's and room's bounce are not modelled:
+/// `validate` refuses them when on.
+#[derive(Debug, Clone, PartialEq)]
 pub struct LightPaths {
     pub corner_interreflection: bool,
     pub object_interreflection: bool,
     pub board_room_bounce: bool,
+    pub path_depth: u32,
 }
 
+impl Default for LightPaths {
+    fn default() -> Self {
+        LightPaths { corner_interreflection: false, object_interreflection: false, board_room_bounce: false, path_depth: 1 }
+    }
+}
+
+impl LightPaths {
+    /// Wall-to-wall reflections each frame's screen light takes (0 without them).
+    pub fn wall_bounces(&self, panels: usize) -> u32 {
+        if self.corner_interreflection && panels == 2 { self.path_depth.saturating_sub(1) } else { 0 }
+    }
+}
 
 #[derive(Debug, Clone)]
 pub struct RigWorld {
@@ -222,6 +242,9 @@ pub struct RigWorld {
     pub board: Option<BoardPlane>,
     pub light_paths: LightPaths,
 }
+
+/// The deepest path the twin renders (each wall-to-wall order is one more frame-sized pass).
+pub const MAX_PATH_DEPTH: u32 = 8;
 
 /// A response with a dead zone then a power law per channel:
 /// g(v) = (max(v − dead, 0) / (1 − dead))^γ_c, tabulated at k/255.
@@ -356,8 +379,11 @@ impl RigWorld {
             }
         }
         let lp = &self.light_paths;
-        if lp.corner_interreflection {
-            return Err(RigError::NotModelled("corner_interreflection"));
+        if !(1..=MAX_PATH_DEPTH).contains(&lp.path_depth) {
+            return Err(invalid("light_paths.path_depth", lp.path_depth, format!("a path has 1 ..= {MAX_PATH_DEPTH} reflections")));
+        }
+        if lp.corner_interreflection && lp.path_depth < 2 {
+            return Err(invalid("light_paths.path_depth", lp.path_depth, "one wall lighting the other is a path of depth 2: corner_interreflection needs path_depth ≥ 2"));
         }
         if lp.object_interreflection {
             return Err(RigError::NotModelled("object_interreflection"));

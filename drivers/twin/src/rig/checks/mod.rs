@@ -2,11 +2,13 @@
 //! its bound, and a unit test asserting it (tests.rs).
 
 mod form_factor;
+mod interwall;
 mod mirror;
 mod reference;
 mod timing;
 
 pub use form_factor::{form_factor_check, polygon_irradiance, FormFactorCheck, FORM_FACTOR_BOUND_REL};
+pub use interwall::{corner_world, interwall_check, InterwallCheck, INTERWALL_BOUND_REL};
 pub use mirror::{mirror_reflection_check, specular_point, MirrorCheck, MIRROR_FLUX_BOUND_REL, MIRROR_POSITION_BOUND_PX};
 pub use reference::{render_vs_reference_check, ReferenceCheck, ReferenceCase, REFERENCE_BOUND_REL, REFERENCE_BOUND_SIGMA};
 pub use timing::{frame_timing, frame_timing_with_fov, FrameTiming};
