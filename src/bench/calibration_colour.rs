@@ -100,6 +100,20 @@ impl ScreenPatch {
     }
 }
 
+impl ScreenPatch {
+    /// One frame of the patch under a uniform `drive`, green channel, exposed to fill
+    /// about half the well at its brightest (the wizard's live preview before it
+    /// measures): its samples, `roi_px` per side.
+    pub fn look(&self, drive: [f64; 3], seed: u64) -> Result<Vec<u16>, String> {
+        let screen = self.rig.screen_radiance(&DriveFrame::Uniform(drive)).map_err(|e| e.to_string())?;
+        let rates: Vec<f64> = self.seen.iter().map(|p| screen.radiance_rel[*p][1] * self.kappa).collect();
+        let brightest = rates.iter().copied().fold(0.0f64, f64::max);
+        let t = self.ladder_secs.iter().rev().find(|t| brightest * **t <= 0.5 * self.sensor.full_well_electrons).or(self.ladder_secs.first()).copied().unwrap_or(EXPOSURE_LADDER_MIN_SECS);
+        let image = Image::new(self.roi_px, self.roi_px, rates).map_err(|e| e.to_string())?;
+        Ok(self.sensor.expose(&image, t, seed, 1).map_err(|e| e.to_string())?.samples)
+    }
+}
+
 /// What the sweep shows: frames per patch, black frames, and the stride of each
 /// primary's ramp (1: every drive `k/255`; `k` from 255 down by the stride).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

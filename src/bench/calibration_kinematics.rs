@@ -203,6 +203,19 @@ impl KinematicsMeasurement {
     }
 }
 
+/// The tracking board as the pose camera sees it at look `k`: the unit turned across the
+/// middle of its pan range, a step per look, tilt at the middle (the wizard's live
+/// preview before it measures).
+pub fn kinematics_look(unit: &TwinUnit, k: usize, seed: u64, threads: usize) -> Result<Frame, String> {
+    let scene = BoardScene::new(seed, threads.max(1))?;
+    let truth = unit.physics.kinematics();
+    let camera_from_world = world_from_camera(&unit.physics).inverse();
+    let board_from_tag = board_from_tag(&scene);
+    let u = 0.5 + 0.25 * (0.9 * k as f64).sin();
+    let (_, angles) = unit.pose(lerp(unit.pan_range_rad, u), lerp(unit.tilt_range_rad, 0.5), seed, k as u64);
+    scene.frame(&(camera_from_world * truth.world_from_board(angles[0], angles[1]) * board_from_tag), k)
+}
+
 /// Renders and tracks a `pan_steps` × `tilt_steps` grid of `unit`'s poses evenly over
 /// its limits (module doc) and fits the kinematics. Noise from `seed`; the results do
 /// not depend on `threads`.

@@ -279,6 +279,33 @@ pub struct ScreenMeasurement {
 /// board at `world_from_board`, a sheet per plane, the projected tags), detected and
 /// fitted by `calibrate_planar_screen`. Noise from `seed`; the results do not depend on
 /// `threads`.
+/// The projected tags for a `pw` × `ph` projector: their board, the projector pixel of
+/// its origin, and the board as a texture in projector pixels.
+fn projected_tags(pw: u32, ph: u32) -> Result<(Board, [f64; 2], TargetTexture), String> {
+    let (board, origin) = pattern(pw, ph)?;
+    let scale = RenderScale::per_cell(&board, 1, 1).map_err(|e| e.to_string())?;
+    let img = board.render(&scale).map_err(|e| e.to_string())?;
+    let texture = TargetTexture {
+        width_texels: img.width,
+        height_texels: img.height,
+        reflectance: img.pixels.iter().map(|p| if *p == BLACK { 0.0 } else { 1.0 }).collect(),
+        texel_size_m: PATTERN_CELL_PX,
+        origin_m: [origin[0] - scale.margin_m, origin[1] - scale.margin_m],
+        background_reflectance: 0.0,
+    };
+    Ok((board, origin, texture))
+}
+
+/// What the calibration camera sees of the screen with the tags projected, with the
+/// noise of `seed` (the wizard's live preview before it measures).
+pub fn planar_screen_look(rig: &PreparedRig, seed: u64, threads: usize) -> Result<GrayImage, String> {
+    let pin = &rig.world().projector.pinhole;
+    let mut camera = Camera::new(threads)?;
+    let (_, _, texture) = projected_tags(pin.width_px, pin.height_px)?;
+    let reflectance = render_screen(&camera, rig, &texture)?;
+    Ok(camera.observe(&reflectance, splitmix64(seed ^ 0x5C4E), 8.0)?.1)
+}
+
 pub fn measure_planar_screen(rig: &PreparedRig, world_from_board: &Isometry3<f64>, tracking: &Board, seed: u64, threads: usize) -> Result<ScreenMeasurement, String> {
     let panels = rig.world().screen.panels.clone();
     let pin = &rig.world().projector.pinhole;
@@ -298,18 +325,7 @@ pub fn measure_planar_screen(rig: &PreparedRig, world_from_board: &Isometry3<f64
         }
         camera_from_sheets.push(camera.solve_board(&sheet, &(at * centred_from_tags(&sheet)), splitmix64(seed ^ (k as u64 + 11)))?);
     }
-    // The projected tags.
-    let (board, origin) = pattern(pw, ph)?;
-    let scale = RenderScale::per_cell(&board, 1, 1).map_err(|e| e.to_string())?;
-    let img = board.render(&scale).map_err(|e| e.to_string())?;
-    let texture = TargetTexture {
-        width_texels: img.width,
-        height_texels: img.height,
-        reflectance: img.pixels.iter().map(|p| if *p == BLACK { 0.0 } else { 1.0 }).collect(),
-        texel_size_m: PATTERN_CELL_PX,
-        origin_m: [origin[0] - scale.margin_m, origin[1] - scale.margin_m],
-        background_reflectance: 0.0,
-    };
+    let (board, origin, texture) = projected_tags(pw, ph)?;
     let reflectance = render_screen(&camera, rig, &texture)?;
     let (obs, image) = camera.observe(&reflectance, splitmix64(seed ^ 0x5C4E), 8.0)?;
     let mut points = Vec::new();

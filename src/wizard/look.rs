@@ -23,7 +23,9 @@ pub fn look(step: StepId, ctx: &StepContext, k: usize) -> Result<Look, String> {
         StepId::PhotonTransfer | StepId::CameraResponse | StepId::CameraFlatField => Look::Frame(sensor_frame(ctx, step, k, LIT_SHARE, "the lit target now")?),
         StepId::Dark => Look::Frame(sensor_frame(ctx, step, k, 0.0, "the capped lens now")?),
         StepId::Sphere | StepId::ScreenFlatField => Look::Frame(super::steps_rig::look_sphere(ctx, k)?),
-        StepId::PlanarScreen | StepId::ProjectorColour | StepId::Kinematics => Look::Nothing("this step's camera view is shown once it has measured"),
+        StepId::PlanarScreen => Look::Frame(super::steps_rig::look_planar_screen(ctx, k)?),
+        StepId::ProjectorColour => Look::Frame(super::steps_camera::look_projector_colour(ctx, k)?),
+        StepId::Kinematics => Look::Frame(super::steps_rig::look_kinematics(ctx, k)?),
         StepId::Registration => Look::Nothing("the registration's data come from the scanner, not a camera"),
     })
 }
@@ -47,7 +49,8 @@ mod tests {
     use crate::wizard::test_support::{ctx, empty_set, twin};
 
     /// Each camera step shows a frame of the camera's size (the sphere's around its
-    /// disc), grey in 0–1, new noise on each look; the scanner's step says it has none.
+    /// disc, the colour step's its screen patch), grey in 0–1, new noise on each look
+    /// (the kinematics' board moves on); the scanner's step says it has none.
     #[test]
     fn each_look_is_a_fresh_frame_or_says_why_not() {
         let (rig, set, params) = (twin(), empty_set(), toml::Table::new());
@@ -56,7 +59,7 @@ mod tests {
             Look::Frame(p) => p,
             Look::Nothing(why) => panic!("{}: {why}", step.name()),
         };
-        for step in [StepId::Intrinsics, StepId::Dark, StepId::CameraFlatField, StepId::Sphere] {
+        for step in [StepId::Intrinsics, StepId::Dark, StepId::CameraFlatField, StepId::Sphere, StepId::PlanarScreen, StepId::ProjectorColour, StepId::Kinematics] {
             let (a, b) = (frame(step, 0), frame(step, 1));
             assert_eq!(a.grey.len(), (a.width_px * a.height_px) as usize, "{}", step.name());
             assert!(a.grey.iter().all(|v| (0.0..=1.0).contains(v)), "{}", step.name());

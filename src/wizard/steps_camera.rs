@@ -155,6 +155,15 @@ pub(super) fn board_scene(ctx: &StepContext) -> Result<CalibrationScene, String>
 }
 
 /// What the camera sees of the board now (view `k` of the sweep): the live preview.
+/// The screen's white patch as the colour step's camera sees it; for the live preview.
+pub(super) fn look_projector_colour(ctx: &StepContext, k: usize) -> Result<Preview, String> {
+    let cam = twin_camera(ctx)?;
+    let patch = ScreenPatch::new(ctx.rig, cam.index)?;
+    let seed = vilcap_twin::hash::splitmix64(ctx.step_seed(StepId::ProjectorColour) ^ 0x100C ^ k as u64);
+    let samples = patch.look([1.0; 3], seed)?;
+    counts_preview(&patch.sensor, (patch.roi_px, patch.roi_px), &samples, "the screen's white patch now (green)".into()).ok_or_else(|| "the patch's frame is not at its size".to_string())
+}
+
 pub(super) fn look_intrinsics(ctx: &StepContext, k: usize) -> Result<Preview, String> {
     let (_, g) = board_scene(ctx)?.observe_with_image(k)?;
     Ok(Preview::from_gray(&g, format!("the board now (view {k})")))

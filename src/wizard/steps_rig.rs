@@ -143,6 +143,22 @@ pub fn planar_screen(ctx: &StepContext) -> Result<StepOutcome, String> {
     Ok(StepOutcome { checks, residuals, inputs, notes, preview, apply: Box::new(move |set| set.screen = Some(geometry.clone())) })
 }
 
+/// The screen with the tags projected, as the planar-screen step's camera sees it; for
+/// the live preview (the person checks the screen is lit and the sheets are up).
+pub(super) fn look_planar_screen(ctx: &StepContext, k: usize) -> Result<Preview, String> {
+    let (world, _, _, _) = screen_setup(ctx.rig)?;
+    let rig = PreparedRig::new(world).map_err(|e| e.to_string())?;
+    let gray = crate::bench::calibration_screen::planar_screen_look(&rig, splitmix64(ctx.step_seed(StepId::PlanarScreen) ^ 0x100C ^ k as u64), ctx.threads)?;
+    Ok(Preview::from_gray(&gray, "the screen with the tags projected now".into()))
+}
+
+/// The tracking board on the unit, turning a step per look; for the live preview.
+pub(super) fn look_kinematics(ctx: &StepContext, k: usize) -> Result<Preview, String> {
+    let unit = twin_unit(ctx.rig)?;
+    let frame = crate::bench::calibration_kinematics::kinematics_look(&unit, k, splitmix64(ctx.step_seed(StepId::Kinematics) ^ 0x100C), ctx.threads)?;
+    Ok(Preview::from_gray(&frame_to_gray(&frame).map_err(|e| e.to_string())?, format!("the tracking board on the unit now (look {k})")))
+}
+
 /// The mirrored sphere at the object's place before the step's camera, as the sphere
 /// step sets it up; for the live preview.
 pub(super) fn look_sphere(ctx: &StepContext, k: usize) -> Result<Preview, String> {
