@@ -66,20 +66,47 @@ impl StepId {
     }
 
     /// The parameters a steps file may give the step (`[params.<step>]`), each a
-    /// non-negative integer; any other key is refused when the file is read.
-    pub fn param_keys(self) -> &'static [&'static str] {
+    /// whole number with its default and least value; any other key is refused when
+    /// the file is read.
+    pub fn params(self) -> &'static [ParamSpec] {
+        use crate::bench::calibration_colour::{BLACK_FRAMES, FRAMES_PER_PATCH};
+        use crate::bench::calibration_registration::BOARD_POINTS;
+        use super::steps_rig::KINEMATICS_DEFAULT_POSES;
+        use vilcap_calibrate::{MIN_KINEMATICS_POSES, MIN_LINEAR_LEVELS, MIN_LIT_FRAMES, MIN_VIEWS};
+        // A struct literal of constants, so each slice is a promoted constant.
+        macro_rules! p {
+            ($key:literal, $default:expr, $min:expr) => {
+                ParamSpec { key: $key, default: $default, min: $min }
+            };
+        }
         match self {
-            StepId::Intrinsics => &["views"],
-            StepId::PhotonTransfer => &["levels"],
-            StepId::CameraResponse => &["frames_per_exposure"],
-            StepId::Dark => &["frames_per_exposure"],
-            StepId::CameraFlatField => &["lit_frames", "capped_frames"],
+            StepId::Intrinsics => &[p!("views", 30, MIN_VIEWS)],
+            StepId::PhotonTransfer => &[p!("levels", 11, MIN_LINEAR_LEVELS + 1)],
+            StepId::CameraResponse => &[p!("frames_per_exposure", 2, 1)],
+            StepId::Dark => &[p!("frames_per_exposure", 1, 1)],
+            StepId::CameraFlatField => &[p!("lit_frames", 16, MIN_LIT_FRAMES), p!("capped_frames", 8, 1)],
             StepId::PlanarScreen => &[],
             StepId::Sphere => &[],
             StepId::ScreenFlatField => &[],
-            StepId::ProjectorColour => &["frames_per_patch", "black_frames", "ramp_stride"],
-            StepId::Kinematics => &["poses"],
-            StepId::Registration => &["board_points", "marked_points"],
+            StepId::ProjectorColour => &[p!("frames_per_patch", FRAMES_PER_PATCH, 1), p!("black_frames", BLACK_FRAMES, 1), p!("ramp_stride", 1, 1)],
+            StepId::Kinematics => &[p!("poses", KINEMATICS_DEFAULT_POSES, MIN_KINEMATICS_POSES)],
+            StepId::Registration => &[p!("board_points", BOARD_POINTS, 0), p!("marked_points", 0, 0)],
+        }
+    }
+
+    /// The one rule for a parameter's value, applied where a steps file is read (with
+    /// its line) and where a step reads it: `None` is the default; otherwise a whole
+    /// number of at least the least value. An undeclared key is an error too.
+    pub fn param_value(self, key: &str, value: Option<&toml::Value>) -> Result<usize, String> {
+        let Some(spec) = self.params().iter().find(|p| p.key == key) else {
+            let keys = self.params();
+            let takes = if keys.is_empty() { "the step takes no parameters".to_string() } else { format!("it takes {}", keys.iter().map(|k| format!("`{}`", k.key)).collect::<Vec<_>>().join(", ")) };
+            return Err(format!("`{key}` is not a parameter of `{}` ({takes})", self.name()));
+        };
+        match value {
+            None => Ok(spec.default),
+            Some(toml::Value::Integer(v)) if *v >= spec.min as i64 => Ok(*v as usize),
+            Some(other) => Err(format!("`{key}` must be a whole number of at least {}, not {other}", spec.min)),
         }
     }
 
@@ -117,21 +144,24 @@ pub struct StepContext<'a> {
     pub threads: usize,
 }
 
+/// A step parameter: its key, default and least value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParamSpec {
+    pub key: &'static str,
+    pub default: usize,
+    pub min: usize,
+}
+
 impl StepContext<'_> {
     /// A seed for this step and attempt.
     pub fn step_seed(&self, step: StepId) -> u64 {
         vilcap_twin::hash::splitmix64(self.seed ^ ((step as u64) << 32) ^ u64::from(self.attempt))
     }
 
-    /// An integer parameter of the step, or its default; a wrong type or a value below
-    /// `min` is an error naming the key.
-    pub fn param_usize(&self, key: &str, default: usize, min: usize) -> Result<usize, String> {
-        match self.params.get(key) {
-            None => Ok(default),
-            Some(toml::Value::Integer(v)) if *v >= min as i64 => Ok(*v as usize),
-            Some(toml::Value::Integer(v)) => Err(format!("`{key}` = {v}: at least {min}")),
-            Some(other) => Err(format!("`{key}` must be an integer, not {}", other.type_str())),
-        }
+    /// Parameter `key` of `step`: its value (checked by `StepId::param_value`, the rule
+    /// the steps file was read with) or its default.
+    pub fn param(&self, step: StepId, key: &str) -> Result<usize, String> {
+        step.param_value(key, self.params.get(key))
     }
 }
 
@@ -201,4 +231,27 @@ pub fn camera_entry<'s>(set: &'s mut CalibrationSet, name: &str) -> &'s mut Came
 /// screen's sheet (the bench's own boards, so the twin and the print agree).
 pub fn printed_boards() -> Vec<(&'static str, vilcap_apriltag::Board)> {
     vec![("board-6x5", crate::bench::calibration_views::board()), ("sheet", crate::bench::calibration_screen::sheet_board())]
+}
+
+#[cfg(test)]
+mod param_table_tests {
+    use super::*;
+
+    /// docs/calibration-wizard.md lists every step's parameters as `StepId::params` has them.
+    #[test]
+    fn the_documented_parameter_table_is_the_code_s() {
+        let doc = include_str!("../../docs/calibration-wizard.md");
+        for step in ALL_STEPS {
+            let params = step.params();
+            if params.is_empty() {
+                continue;
+            }
+            let row = format!(
+                "| `{}` | {} |",
+                step.name(),
+                params.iter().map(|p| format!("`{}` ({}, {})", p.key, p.default, p.min)).collect::<Vec<_>>().join(", ")
+            );
+            assert!(doc.contains(&row), "docs/calibration-wizard.md lacks the row {row}");
+        }
+    }
 }

@@ -10,13 +10,13 @@
 
 use super::step::{camera_entry, Preview, StepContext, StepId, StepOutcome};
 use crate::bench::calibration::{measure_dark, measure_intrinsics, measure_photon_transfer, DARK_EXPOSURES_SECS, FLAT_EXPOSURE_SECS};
-use crate::bench::calibration_colour::{measure_projector_colour, ScreenPatch, SweepShots, BLACK_FRAMES, FRAMES_PER_PATCH};
+use crate::bench::calibration_colour::{measure_projector_colour, ScreenPatch, SweepShots};
 use crate::bench::calibration_flat::{measure_camera_flat_field, FlatShots};
 use crate::bench::calibration_views::{board, BoardCameraModel, CalibrationScene};
 use crate::bench::figure::{Bound, Figure, Kind};
 use std::collections::BTreeMap;
 use vilcap_apriltag::twin_board::WHITE_REFLECTANCE;
-use vilcap_calibrate::{MIN_LINEAR_LEVELS, MIN_LIT_FRAMES, MIN_RAMP_SAMPLES, MIN_VIEWS};
+use vilcap_calibrate::{MIN_LINEAR_LEVELS, MIN_RAMP_SAMPLES};
 use vilcap_scene::calibration::{condition_number, BlackLevel, CameraIntrinsics, DistortionModel, FlatField, Pose, INTRINSICS_FORMAT_VERSION};
 use vilcap_scene::world::CameraOptics;
 use vilcap_scene::CameraSpec;
@@ -179,7 +179,7 @@ pub(super) fn look_intrinsics(ctx: &StepContext, k: usize) -> Result<Preview, St
 /// the principal point's own standard deviation (≤ 1 px). The table keeps the pose
 /// (`camera_from_world`) an earlier step may have written.
 pub fn intrinsics(ctx: &StepContext) -> Result<StepOutcome, String> {
-    let views = ctx.param_usize("views", 30, MIN_VIEWS)?;
+    let views = ctx.param(StepId::Intrinsics, "views")?;
     let (w, h) = twin_camera(ctx)?.size();
     let mut scene = board_scene(ctx)?;
     let m = measure_intrinsics(&mut scene, views)?;
@@ -257,7 +257,7 @@ pub fn intrinsics(ctx: &StepContext) -> Result<StepOutcome, String> {
 /// Checks: levels in the linear range (≥ `MIN_LINEAR_LEVELS`), the largest relative
 /// residual of a fitted variance (≤ 0.02).
 pub fn photon_transfer(ctx: &StepContext) -> Result<StepOutcome, String> {
-    let n = ctx.param_usize("levels", 11, MIN_LINEAR_LEVELS + 1)?;
+    let n = ctx.param(StepId::PhotonTransfer, "levels")?;
     let cam = twin_camera(ctx)?;
     let capacity = cam.capacity_electrons();
     let levels: Vec<f64> = (0..n).map(|i| PHOTON_TOP_FRACTION * capacity * ((i + 1) as f64 / n as f64).powi(2)).collect();
@@ -291,7 +291,7 @@ pub fn photon_transfer(ctx: &StepContext) -> Result<StepOutcome, String> {
 /// Check: the largest distance of a measured dark mean from the fitted line (≤ 0.2
 /// counts: a light leak or a non-linear dark shows here).
 pub fn dark(ctx: &StepContext) -> Result<StepOutcome, String> {
-    let frames = ctx.param_usize("frames_per_exposure", 1, 1)?;
+    let frames = ctx.param(StepId::Dark, "frames_per_exposure")?;
     let cam = twin_camera(ctx)?;
     let exposures: Vec<f64> = DARK_EXPOSURES_SECS.iter().copied().filter(|t| (cam.spec.exposure_min_secs..=cam.spec.exposure_max_secs).contains(t)).collect();
     if exposures.len() < 2 {
@@ -335,8 +335,8 @@ pub fn dark(ctx: &StepContext) -> Result<StepOutcome, String> {
 /// Checks: the map's own relative noise (≤ 0.01), its 1st percentile (≥ 0.25: a target
 /// that does not fill the view shows as a dark share of the image).
 pub fn camera_flat_field(ctx: &StepContext) -> Result<StepOutcome, String> {
-    let lit_frames = ctx.param_usize("lit_frames", 16, MIN_LIT_FRAMES)?;
-    let capped_frames = ctx.param_usize("capped_frames", 8, 1)?;
+    let lit_frames = ctx.param(StepId::CameraFlatField, "lit_frames")?;
+    let capped_frames = ctx.param(StepId::CameraFlatField, "capped_frames")?;
     let cam = twin_camera(ctx)?;
     let (w, h) = cam.size();
     let vignetting = cam.vignetting();
@@ -412,9 +412,9 @@ fn patch_gain(flat: &FlatField, patch: &ScreenPatch) -> Option<f64> {
 /// moving lamp).
 pub fn projector_colour(ctx: &StepContext) -> Result<StepOutcome, String> {
     let shots = SweepShots {
-        frames_per_patch: ctx.param_usize("frames_per_patch", FRAMES_PER_PATCH, 1)?,
-        black_frames: ctx.param_usize("black_frames", BLACK_FRAMES, 1)?,
-        ramp_stride: ctx.param_usize("ramp_stride", 1, 1)?,
+        frames_per_patch: ctx.param(StepId::ProjectorColour, "frames_per_patch")?,
+        black_frames: ctx.param(StepId::ProjectorColour, "black_frames")?,
+        ramp_stride: ctx.param(StepId::ProjectorColour, "ramp_stride")?,
     };
     let ramp_samples = (vilcap_scene::calibration::DRIVE_LEVELS - 2) / shots.ramp_stride + 1;
     if ramp_samples < MIN_RAMP_SAMPLES {

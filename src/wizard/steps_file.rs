@@ -109,14 +109,8 @@ impl StepsFile {
             }
             let table_name = format!("params.{name}");
             for (key, value) in &table {
-                let keys = id.param_keys();
-                if !keys.contains(&key.as_str()) {
-                    let takes = if keys.is_empty() { "the step takes no parameters".to_string() } else { format!("it takes {}", keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")) };
-                    return Err(fault(InputErrorKind::UnknownKey, &table_name, key, format!("`{key}` is not a parameter of `{name}` ({takes})")));
-                }
-                if !value.as_integer().is_some_and(|v| v >= 0) {
-                    return Err(fault(InputErrorKind::InvalidValue, &table_name, key, format!("`{key}` must be a non-negative integer, not {value}")));
-                }
+                let kind = if id.params().iter().any(|p| p.key == key) { InputErrorKind::InvalidValue } else { InputErrorKind::UnknownKey };
+                id.param_value(key, Some(value)).map_err(|reason| fault(kind, &table_name, key, reason))?;
             }
             params.insert(id, table);
         }
@@ -172,8 +166,10 @@ mod tests {
         for (text, field, reason) in [
             ("format_version = 1\n[params.intrinsics]\nveiws = 3\n", "params.intrinsics.veiws", "it takes `views`"),
             ("format_version = 1\n[params.sphere]\nblocks = 3\n", "params.sphere.blocks", "takes no parameters"),
-            ("format_version = 1\n[params.intrinsics]\nviews = -3\n", "params.intrinsics.views", "non-negative integer"),
-            ("format_version = 1\n[params.intrinsics]\nviews = \"many\"\n", "params.intrinsics.views", "non-negative integer"),
+            ("format_version = 1\n[params.intrinsics]\nviews = -3\n", "params.intrinsics.views", "whole number of at least"),
+            ("format_version = 1\n[params.intrinsics]\nviews = \"many\"\n", "params.intrinsics.views", "whole number of at least"),
+            // Below the step's least value: refused where the file says it, not when the step runs.
+            ("format_version = 1\n[params.kinematics]\nposes = 2\n", "params.kinematics.poses", "at least 6"),
         ] {
             let e = StepsFile::parse(text, "s.toml").unwrap_err();
             assert_eq!((e.field.as_deref(), e.location.map(|l| l.line)), (Some(field), Some(3)), "{e}");

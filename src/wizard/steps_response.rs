@@ -27,7 +27,7 @@ const CLIP_FRACTION: f64 = 0.98;
 /// + 1: the fit needs its samples and one to spare); at least one clipped frame (the
 /// sweep reached the top, so the range was covered).
 pub fn camera_response(ctx: &StepContext) -> Result<StepOutcome, String> {
-    let frames = ctx.param_usize("frames_per_exposure", 2, 1)?;
+    let frames = ctx.param(StepId::CameraResponse, "frames_per_exposure")?;
     let cam = twin_camera(ctx)?;
     let sensor = &cam.sensor;
     let photons_per_sec = cam.capacity_electrons() / (sensor.quantum_efficiency * CAPACITY_AT_SECS);

@@ -72,16 +72,6 @@ fn check(name: &str, value: f64, unit: &str, bound: Bound) -> Figure {
     Figure::new(name, value, unit, bound, Kind::Accuracy)
 }
 
-/// Refuse parameters the step does not take (a misspelt key would be ignored silently).
-fn known_params(ctx: &StepContext, step: StepId, keys: &[&str]) -> Result<(), String> {
-    match ctx.params.keys().find(|k| !keys.contains(&k.as_str())) {
-        Some(k) if keys.is_empty() => Err(format!("{}: `{k}`: the step takes no parameters", step.name())),
-        Some(k) => Err(format!("{}: `{k}` is not a parameter of the step (it takes {})", step.name(), keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))),
-        None => Ok(()),
-    }
-}
-
-
 fn world_of<'a>(ctx: &'a StepContext, step: StepId) -> Result<&'a vilcap_scene::world::World, String> {
     ctx.rig.world.as_ref().ok_or_else(|| format!("{}: rig {} has no [world]: the twin has nothing to render (a real rig's step needs its devices)", step.name(), ctx.rig.rig.name))
 }
@@ -96,7 +86,6 @@ fn plural(n: usize, one: &str, many: &str) -> String {
 
 pub fn planar_screen(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::PlanarScreen;
-    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
     let (world, world_from_board, tracking, _) = screen_setup(ctx.rig).map_err(err)?;
     let rig = PreparedRig::new(world).map_err(|e| err(e.to_string()))?;
@@ -174,7 +163,6 @@ pub(super) fn look_sphere(ctx: &StepContext, k: usize) -> Result<Preview, String
 
 pub fn sphere(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::Sphere;
-    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
     let world = world_of(ctx, step)?;
     let rig_world = crate::twin_world::rig_world(&ctx.rig.rig, world, 1).map_err(|e| err(e.to_string()))?;
@@ -258,9 +246,8 @@ pub fn kinematics_grid(poses: usize) -> [usize; 2] {
 
 pub fn kinematics(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::Kinematics;
-    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
-    let poses = ctx.param_usize("poses", KINEMATICS_DEFAULT_POSES, MIN_KINEMATICS_POSES).map_err(err)?;
+    let poses = ctx.param(step, "poses").map_err(err)?;
     let [pan_steps, tilt_steps] = kinematics_grid(poses);
     let unit = twin_unit(ctx.rig).map_err(err)?;
     let m = measure_kinematics(&unit, pan_steps, tilt_steps, ctx.step_seed(step), ctx.threads).map_err(err)?;
@@ -305,10 +292,9 @@ pub fn kinematics(ctx: &StepContext) -> Result<StepOutcome, String> {
 
 pub fn registration(ctx: &StepContext) -> Result<StepOutcome, String> {
     let step = StepId::Registration;
-    known_params(ctx, step, step.param_keys())?;
     let err = |e: String| format!("{}: {e}", step.name());
-    let board_points = ctx.param_usize("board_points", crate::bench::calibration_registration::BOARD_POINTS, 0).map_err(err)?;
-    let marked_points = ctx.param_usize("marked_points", 0, 0).map_err(err)?;
+    let board_points = ctx.param(step, "board_points").map_err(err)?;
+    let marked_points = ctx.param(step, "marked_points").map_err(err)?;
     let world = world_of(ctx, step)?;
     let seed = ctx.step_seed(step);
     let draw = move |i: usize| 2.0 * unit_from_hash(splitmix64(seed ^ splitmix64(i as u64))) - 1.0;
@@ -405,8 +391,10 @@ mod tests {
         (k1.apply)(&mut again);
         assert_ne!(again.pan_tilt.unwrap(), pan_tilt);
 
-        // A misspelt parameter is refused, not ignored.
-        let typo: toml::Table = toml::from_str("pose = 8").unwrap();
-        assert!(kinematics(&ctx(&rig, &typo, &so_far, 0)).err().unwrap().contains("`pose`"));
+        // The steps file's rule (StepId::param_value): a misspelt parameter is refused
+        // when the file is read, a value below the least one there and here alike.
+        assert!(StepId::Kinematics.param_value("pose", Some(&toml::Value::Integer(8))).unwrap_err().contains("`pose`"));
+        let too_few: toml::Table = toml::from_str("poses = 2").unwrap();
+        assert!(kinematics(&ctx(&rig, &too_few, &so_far, 0)).err().unwrap().contains("at least 6"));
     }
 }
