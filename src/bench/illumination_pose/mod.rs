@@ -34,9 +34,11 @@
 //! on while the compositor still assumes them off (`…_lab_light`, reported); and
 //! `pose_h_bias_rel = √(Σ (H₀ − I)² / Σ I²)` with `H₀` from noise-free frames (exact
 //! mean rates: the drive's quantisation, the split's residual and any clipping remain),
-//! flare and spreading off (and `…_lab_light`, `…_sun`, reported). Light between the
-//! walls of a corner screen is not modelled by the twin (`LightPaths`), and the lab
-//! screen is flat. `capture.rs` holds one capture and its comparison.
+//! flare and spreading off (and `…_lab_light`, `…_sun`, reported). On a 90° corner
+//! screen, the same capture with the walls dark to each other (`…_corner`, reported:
+//! the compositor's world) and with the walls lighting each other at path depth 2
+//! (`…_corner_walls`, reported: light the compositor does not know, a bias of the
+//! order of the walls' share). `capture.rs` holds one capture and its comparison.
 
 mod capture;
 
@@ -46,7 +48,7 @@ use vilcap_illumination::compose::{
 };
 use vilcap_illumination::levels::LevelRange;
 use vilcap_scene::probe::{default_sky_probe, PrefilteredProbe, ProceduralSky, SkyParameters};
-use vilcap_twin::rig::{DriveFrame, PreparedRig, RigRenderOptions, RigWorld, TruthOptions};
+use vilcap_twin::rig::{DriveFrame, LightPaths, PreparedRig, RigRenderOptions, RigWorld, TruthOptions};
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use crate::bench::illumination::LEVELS;
@@ -80,15 +82,34 @@ impl PoseScene {
 }
 
 const CAMERA_EYE_M: [f64; 3] = [0.35, 0.92, -0.25];
+/// Inside the 90° corner (the lab camera's place is behind its +x wall).
+const CORNER_CAMERA_EYE_M: [f64; 3] = [0.15, 0.5, -0.2];
 
-fn world(scene: &PoseScene, lab_light: bool) -> Result<RigWorld, String> {
+/// The screen a measurement runs on: the lab's flat one, or a 90° corner of two
+/// 0.7 × 0.91 m walls whose fold is 1.1 m from the object, its walls lighting each
+/// other (path depth 2) or not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScreenKind {
+    Flat,
+    Corner { walls_light_each_other: bool },
+}
+
+fn world(scene: &PoseScene, lab_light: bool, screen: ScreenKind) -> Result<RigWorld, String> {
     let mut world = RigWorld::default();
     world.projector = RigWorld::default_projector(scene.projector_px.0, scene.projector_px.1).map_err(|e| e.to_string())?;
+    let eye = match screen {
+        ScreenKind::Flat => CAMERA_EYE_M,
+        ScreenKind::Corner { walls_light_each_other } => {
+            world.screen = vilcap_twin::rig::ScreenConfig::corner(0.7, 0.91, 1.1, std::f64::consts::FRAC_PI_2);
+            world.light_paths = LightPaths { corner_interreflection: walls_light_each_other, path_depth: if walls_light_each_other { 2 } else { 1 }, ..LightPaths::default() };
+            CORNER_CAMERA_EYE_M
+        }
+    };
     // Off: the screen is exactly G M g(v) + black. On: the lab default's flare and spreading.
     world.projector.flare.enabled = lab_light;
     world.screen.spreading.enabled = lab_light;
     let fov_y_rad = 2.0 * (0.5 * f64::from(scene.camera_px) / scene.camera_focal_px).atan();
-    world.cameras = vec![RigWorld::default_camera("pose", scene.camera_px, scene.camera_px, fov_y_rad, CAMERA_EYE_M).map_err(|e| e.to_string())?];
+    world.cameras = vec![RigWorld::default_camera("pose", scene.camera_px, scene.camera_px, fov_y_rad, eye).map_err(|e| e.to_string())?];
     Ok(world)
 }
 
@@ -125,11 +146,26 @@ pub struct PoseH {
     pub clipped_or_out_of_gamut: u64,
 }
 
-/// The capture of `mips` at the board's identity pose (probe turned by
-/// `probe_from_board`), flare and spreading off, and with `lab_light` again with them on.
-pub fn measure(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3<f64>, lab_light: bool) -> Result<PoseH, String> {
+/// What one screen's captures share: the rig (the compositor's: no flare, spreading
+/// or walls' light), the composed frames of the levels shown, the rig-ideal image of
+/// the intended radiance and the compared samples.
+struct Prepared {
+    rig: PreparedRig,
+    drives: Vec<(f64, DriveFrame)>,
+    ideal: vilcap_twin::rig::RigImage,
+    samples: Vec<(usize, usize)>,
+    black_frames: usize,
+    levels_shown: usize,
+    clipped_or_out_of_gamut: u64,
+}
+
+fn prepare(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3<f64>, screen: ScreenKind) -> Result<Prepared, String> {
     let range = LevelRange::new(LEVELS.0, LEVELS.1).map_err(|e| e.to_string())?;
-    let rig = PreparedRig::new(world(scene, false)?).map_err(|e| e.to_string())?;
+    let plain = match screen {
+        ScreenKind::Flat => ScreenKind::Flat,
+        ScreenKind::Corner { .. } => ScreenKind::Corner { walls_light_each_other: false },
+    };
+    let rig = PreparedRig::new(world(scene, false, plain)?).map_err(|e| e.to_string())?;
     let c = compositor(&rig, range, probe_from_board)?;
     let occupancy = level_occupancy(&c.screen, &c.setup, &c.pose, mips, None).map_err(|e| e.to_string())?;
     let counts = &occupancy.counts;
@@ -149,9 +185,9 @@ pub fn measure(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3
     let intended = (0..(w * h) as usize)
         .map(|i| pixel_probe_value(i, &c.screen, &c.pose, mips, None).map_or([0.0; 3], |v| v.map(|x| c.scales[c.screen.region[i] as usize] * f64::from(x).max(0.0))))
         .collect();
-    let options = RigRenderOptions::dry_run();
-    let cache = rig.prepare_pose(0, &Isometry3::identity(), &options).map_err(|e| e.to_string())?;
+    let cache = rig.prepare_pose(0, &Isometry3::identity(), &RigRenderOptions::dry_run()).map_err(|e| e.to_string())?;
     let ideal = cache.render_frame(&rig.intended_radiance(intended).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    drop(cache);
     let samples = compared_samples(&ideal);
     if samples.len() < MIN_COMPARED {
         return Err(format!("pose H: {} compared samples, fewer than {MIN_COMPARED}", samples.len()));
@@ -159,16 +195,47 @@ pub fn measure(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3
     let sum_w: f64 = drives.iter().map(|d| d.0).sum();
     let norm2: f64 = drives.iter().map(|d| d.0 * d.0).sum();
     let black_frames = ((10.0 * sum_w * sum_w / norm2).ceil() as usize).clamp(BLACK_FRAMES.0, BLACK_FRAMES.1);
-    let flat = capture(&rig, &cache, &drives, black_frames, &ideal, &samples, "pose-h")?;
+    Ok(Prepared { rig, drives, ideal, samples, black_frames, levels_shown: shown_levels.len(), clipped_or_out_of_gamut })
+}
+
+impl Prepared {
+    /// The prepared frames shown on `rig` (its own light paths), judged against the ideal.
+    fn capture_on(&self, rig: &PreparedRig, site: &str) -> Result<Judged, String> {
+        let cache = rig.prepare_pose(0, &Isometry3::identity(), &RigRenderOptions::dry_run()).map_err(|e| e.to_string())?;
+        capture(rig, &cache, &self.drives, self.black_frames, &self.ideal, &self.samples, site)
+    }
+}
+
+/// The capture of `mips` at the board's identity pose (probe turned by
+/// `probe_from_board`), flare and spreading off, and with `lab_light` again with them on.
+pub fn measure(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3<f64>, lab_light: bool) -> Result<PoseH, String> {
+    let p = prepare(scene, mips, probe_from_board, ScreenKind::Flat)?;
+    let flat = p.capture_on(&p.rig, "pose-h")?;
     let lab_light = if lab_light {
         // The same drive frames on the lab's screen; the ideal is the same intended light.
-        let lab_rig = PreparedRig::new(world(scene, true)?).map_err(|e| e.to_string())?;
-        let lab_cache = lab_rig.prepare_pose(0, &Isometry3::identity(), &options).map_err(|e| e.to_string())?;
-        Some(capture(&lab_rig, &lab_cache, &drives, black_frames, &ideal, &samples, "pose-h-lab-light")?)
+        let lab_rig = PreparedRig::new(world(scene, true, ScreenKind::Flat)?).map_err(|e| e.to_string())?;
+        Some(p.capture_on(&lab_rig, "pose-h-lab-light")?)
     } else {
         None
     };
-    Ok(PoseH { flat, lab_light, compared: samples.len(), levels_shown: shown_levels.len(), black_frames, clipped_or_out_of_gamut })
+    Ok(PoseH { flat, lab_light, compared: p.samples.len(), levels_shown: p.levels_shown, black_frames: p.black_frames, clipped_or_out_of_gamut: p.clipped_or_out_of_gamut })
+}
+
+/// The corner screen's captures: without the walls' light on each other (what the
+/// compositor assumes), and with it (path depth 2, which it does not know).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CornerH {
+    pub walls_dark: Judged,
+    pub walls_lit: Judged,
+    pub compared: usize,
+}
+
+pub fn measure_corner(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3<f64>) -> Result<CornerH, String> {
+    let p = prepare(scene, mips, probe_from_board, ScreenKind::Corner { walls_light_each_other: true })?;
+    let walls_dark = p.capture_on(&p.rig, "pose-h-corner")?;
+    let lit_rig = PreparedRig::new(world(scene, false, ScreenKind::Corner { walls_light_each_other: true })?).map_err(|e| e.to_string())?;
+    let walls_lit = p.capture_on(&lit_rig, "pose-h-corner-walls")?;
+    Ok(CornerH { walls_dark, walls_lit, compared: p.samples.len() })
 }
 
 pub fn figures() -> Result<Vec<Figure>, String> {
@@ -181,6 +248,7 @@ pub fn figures() -> Result<Vec<Figure>, String> {
     let sun = ProceduralSky::new(SkyParameters::default()).map_err(|e| e.to_string())?.sun_direction();
     let turn = Rotation3::rotation_between(&Vector3::y(), &Vector3::from(sun)).ok_or("pose H: no turn onto the sun")?;
     let s = measure(&PoseScene::BENCH, &mips, &turn, false)?;
+    let corner = measure_corner(&PoseScene::BENCH, &mips, &Rotation3::identity())?;
     let r = |name: &str, value: f64, unit: &str| Figure::new(name, value, unit, Bound::Reported, Kind::Accuracy);
     Ok(vec![
         Figure::new("pose_h_error_over_noise", m.flat.error_over_noise, "ratio", Bound::AtMost(ERROR_OVER_NOISE_BOUND), Kind::Accuracy),
@@ -196,6 +264,10 @@ pub fn figures() -> Result<Vec<Figure>, String> {
         r("pose_h_error_over_noise_sun", s.flat.error_over_noise, "ratio"),
         r("pose_h_bias_rel_sun", s.flat.bias_rel, "ratio"),
         r("pose_h_clipped_values_sun", s.clipped_or_out_of_gamut as f64, "values"),
+        r("pose_h_error_over_noise_corner", corner.walls_dark.error_over_noise, "ratio"),
+        r("pose_h_bias_rel_corner", corner.walls_dark.bias_rel, "ratio"),
+        r("pose_h_error_over_noise_corner_walls", corner.walls_lit.error_over_noise, "ratio"),
+        r("pose_h_bias_rel_corner_walls", corner.walls_lit.bias_rel, "ratio"),
         r("pose_h_secs", start.elapsed().as_secs_f64(), "s"),
     ])
 }
@@ -222,5 +294,18 @@ mod tests {
         // The compositor does not know the flare and spreading: they show as error.
         let lab = m.lab_light.expect("lab light measured");
         assert!(lab.bias_rel > 2.0 * m.flat.bias_rel, "{m:?}");
+    }
+
+    /// On a corner screen the compositor's capture is the rig-ideal image as on the flat
+    /// one; the walls lighting each other add light it does not know of (a bias).
+    #[test]
+    fn a_corner_screen_captures_its_ideal_and_the_walls_light_shows_as_bias() {
+        let scene = PoseScene { projector_px: (128, 96), camera_px: 120, camera_focal_px: 1410.0 };
+        let probe = LatLongProbe::constant(64, 32, [4.1, 3.7, 4.6]).expect("probe");
+        let c = measure_corner(&scene, &ProbeMips::from_prefiltered(&PrefilteredProbe::new(&probe)), &Rotation3::identity()).expect("measured");
+        assert!(c.compared >= MIN_COMPARED, "{c:?}");
+        assert!(c.walls_dark.bias_rel < 5e-3, "{c:?}");
+        assert!((0.9..=1.1).contains(&c.walls_dark.error_over_noise), "{c:?}");
+        assert!(c.walls_lit.bias_rel > 0.02, "the walls' light is a few per cent or more: {c:?}");
     }
 }
