@@ -63,6 +63,7 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     if timing {
         let preview = gt::ground_truth_preview_secs(PREVIEW_TIMING_SIZE_PX).map_err(|e| e.to_string())?;
         out.push(Figure::new("ground_truth_preview_secs", preview.preview_secs, "s", Bound::AtMost(1.0), Kind::Timing));
+        out.push(Figure::new("ground_truth_preview_first_view_secs", preview.first_view_secs, "s", Bound::Reported, Kind::Timing));
         let timing = rig_checks::frame_timing(1024, 768, FRAME_TIMING_FRAMES, &RigRenderOptions::default()).map_err(|e| e.to_string())?;
         out.push(Figure::new("frame_ms", timing.frame_ms, "ms", Bound::AtMost(100.0), Kind::Timing));
         out.push(Figure::new("frame_pose_setup_ms", timing.pose_setup_ms, "ms", Bound::Reported, Kind::Timing));

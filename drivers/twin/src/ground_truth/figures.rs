@@ -19,7 +19,7 @@ use vilcap_scene::probe::{direction_from_uv, texel_centre_uv, EnvRotation, LatLo
 use super::error::GroundTruthError;
 use super::mirror::{MirrorReflectance, MirrorSphere};
 use super::options::{Image, RenderMode, RenderOptions, Surface, DEFAULT_LIGHT_ROWS};
-use super::render::{render_ground_truth_scene, render_ground_truth_with_bvh, GroundTruthScene};
+use super::render::{prepare_preview_lights, render_ground_truth_scene, render_ground_truth_with_bvh, render_preview_prepared, GroundTruthScene};
 use crate::geometry::vec3::{add_scaled, dot, normalized, sub};
 use crate::geometry::{Bvh, Camera};
 
@@ -104,6 +104,10 @@ fn preview_scene(size_px: u32) -> Result<PreviewScene, GroundTruthError> {
 }
 
 impl PreviewScene {
+    fn ground_truth(&self) -> GroundTruthScene<'_> {
+        GroundTruthScene { bvh: &self.bvh, surface: Surface::Material(&self.material), probe: &self.probe, env: &self.env, mask: None, mirror_spheres: &[] }
+    }
+
     fn render(&self, options: &RenderOptions) -> Result<Image, GroundTruthError> {
         render_ground_truth_with_bvh(&self.bvh, Surface::Material(&self.material), &self.probe, &self.env, &self.camera, options, None)
     }
@@ -113,9 +117,12 @@ impl PreviewScene {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PreviewTiming {
     pub size_px: u32,
-    /// Wall-clock seconds of the faster of two Preview renders (light grid, occluders
-    /// and image; the BVH is built once before, as a viewer would keep it).
+    /// Wall-clock seconds of the faster of two Preview renders of a view, the scene's
+    /// BVH and Preview lights (light grid and shadow maps, `prepare_preview_lights`)
+    /// made once before, as a viewer keeps them across views: none depends on the view.
     pub preview_secs: f64,
+    /// The same with the lights made for the render (a scene's first view).
+    pub first_view_secs: f64,
     pub object_pixels: usize,
     /// Worker threads used (all the machine has).
     pub threads: usize,
@@ -127,16 +134,23 @@ pub struct PreviewTiming {
 pub fn ground_truth_preview_secs(size_px: u32) -> Result<PreviewTiming, GroundTruthError> {
     let scene = preview_scene(size_px)?;
     let options = RenderOptions { mode: RenderMode::Preview, ..RenderOptions::default() };
-    let mut best = f64::INFINITY;
-    let mut object_pixels = 0;
+    let (mut first_view_secs, mut object_pixels) = (f64::INFINITY, 0);
     for _ in 0..2 {
         let t = Instant::now();
         let image = scene.render(&options)?;
-        best = best.min(t.elapsed().as_secs_f64());
+        first_view_secs = first_view_secs.min(t.elapsed().as_secs_f64());
         object_pixels = image.object_mask.iter().filter(|&&m| m).count();
     }
+    let ground_truth = scene.ground_truth();
+    let lights = prepare_preview_lights(&ground_truth, &options)?;
+    let mut preview_secs = f64::INFINITY;
+    for _ in 0..2 {
+        let t = Instant::now();
+        render_preview_prepared(&ground_truth, &scene.camera, &options, &lights)?;
+        preview_secs = preview_secs.min(t.elapsed().as_secs_f64());
+    }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    Ok(PreviewTiming { size_px, preview_secs: best, object_pixels, threads })
+    Ok(PreviewTiming { size_px, preview_secs, first_view_secs, object_pixels, threads })
 }
 
 /// [ground_truth_preview_rel_error]: Preview against Reference, same scene.

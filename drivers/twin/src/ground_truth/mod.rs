@@ -69,5 +69,8 @@ pub use light_grid::{cell_direction_integral, LightCell, LightCluster, LightGrid
 pub use mask::LatLongMask;
 pub use mirror::{MirrorReflectance, MirrorSphere};
 pub use options::{Image, RenderMode, RenderOptions, Surface, DEFAULT_LIGHT_ROWS, PREVIEW_LIGHT_ROWS};
-pub use render::{light_grid_for, render_ground_truth, render_ground_truth_scene, render_ground_truth_with_bvh, DirectionMask, GroundTruthScene};
+pub use preview::PreviewLights;
+pub use render::{
+    light_grid_for, prepare_preview_lights, render_ground_truth, render_ground_truth_scene, render_ground_truth_with_bvh, render_preview_prepared, DirectionMask, GroundTruthScene,
+};
 pub use source::{AnalyticSource, ProbeSource};

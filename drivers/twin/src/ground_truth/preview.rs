@@ -81,8 +81,59 @@ pub(crate) struct PreviewShader<'a> {
     clusters: Vec<Cone>,
     /// Per cell, the sub-cells' ∫ω dω by axis (x, y, z rows); empty without children.
     children: Vec<[[f32; SUBS]; 3]>,
+    maps: Maps<'a>,
+    fine_maps: usize,
+}
+
+/// A shader's shadow maps: its own, or a scene's prepared ones (`PreviewLights`).
+enum Maps<'a> {
+    Own(ShadowMaps),
+    Shared(&'a ShadowMaps),
+}
+
+impl std::ops::Deref for Maps<'_> {
+    type Target = ShadowMaps;
+    fn deref(&self) -> &ShadowMaps {
+        match self {
+            Maps::Own(m) => m,
+            Maps::Shared(m) => m,
+        }
+    }
+}
+
+/// What Preview's lights cost to set up, kept for several views of one scene (object,
+/// probe, rotation and mask): its light grid and one shadow map per cell. Neither
+/// depends on the camera, as the object's BVH does not, so a viewer previewing views
+/// builds them once.
+pub struct PreviewLights {
+    pub(crate) grid: LightGrid,
     maps: ShadowMaps,
     fine_maps: usize,
+}
+
+impl PreviewLights {
+    /// The lights of `grid` (Preview's, `light_grid_for`) for the object in `bvh`.
+    pub(crate) fn build(bvh: &Bvh, grid: LightGrid, threads: usize) -> PreviewLights {
+        let (maps, fine_maps) = build_maps(bvh, &grid, threads);
+        PreviewLights { grid, maps, fine_maps }
+    }
+
+    /// Light cells of the grid (after refinement).
+    pub fn cell_count(&self) -> usize {
+        self.grid.cells.len()
+    }
+}
+
+/// One shadow map per cell of `grid` (bright cells' finer, shared by near ones), and
+/// how many fine maps there are.
+fn build_maps(bvh: &Bvh, grid: &LightGrid, threads: usize) -> (ShadowMaps, usize) {
+    let flux = |c: &super::light_grid::LightCell| (c.radiance[0] + c.radiance[1] + c.radiance[2]) / 3.0 * c.solid_angle_sr;
+    // The average flux of a base cell, as light_grid.rs's refinement measures it.
+    let mean_flux = grid.cells.iter().map(flux).sum::<f64>() / (2 * grid.rows * grid.rows).max(1) as f64;
+    let bright: Vec<bool> = grid.cells.iter().map(|c| flux(c) > BRIGHT_FLUX_RATIO * mean_flux).collect();
+    let dirs: Vec<[f64; 3]> = grid.cells.iter().map(|c| c.dir).collect();
+    let (fine_dirs, fine_of_cell) = fine_map_groups(grid, &bright);
+    (ShadowMaps::build(bvh.mesh(), &dirs, &fine_dirs, &fine_of_cell, threads), fine_dirs.len())
 }
 
 /// Cells `start..end`, contiguous, of clusters not wholly below the horizon; `above`:
@@ -160,6 +211,16 @@ enum Brdf<'r> {
 impl<'a> PreviewShader<'a> {
     /// Converts the grid and rasterises one shadow map per cell on `threads` workers.
     pub fn new(bvh: &'a Bvh, grid: &'a LightGrid, surface: Surface<'a>, threads: usize) -> PreviewShader<'a> {
+        let (maps, fine_maps) = build_maps(bvh, grid, threads);
+        Self::with_maps(bvh, grid, surface, Maps::Own(maps), fine_maps)
+    }
+
+    /// The shader over a scene's prepared lights (their grid and shadow maps).
+    pub fn with_lights(bvh: &'a Bvh, lights: &'a PreviewLights, surface: Surface<'a>) -> PreviewShader<'a> {
+        Self::with_maps(bvh, &lights.grid, surface, Maps::Shared(&lights.maps), lights.fine_maps)
+    }
+
+    fn with_maps(bvh: &'a Bvh, grid: &'a LightGrid, surface: Surface<'a>, maps: Maps<'a>, fine_maps: usize) -> PreviewShader<'a> {
         let mut cells = CellsF32::default();
         for c in &grid.cells {
             for k in 0..3 {
@@ -184,15 +245,8 @@ impl<'a> PreviewShader<'a> {
         } else {
             Vec::new()
         };
-        let flux = |c: &super::light_grid::LightCell| (c.radiance[0] + c.radiance[1] + c.radiance[2]) / 3.0 * c.solid_angle_sr;
-        // The average flux of a base cell, as light_grid.rs's refinement measures it.
-        let mean_flux = grid.cells.iter().map(flux).sum::<f64>() / (2 * grid.rows * grid.rows).max(1) as f64;
-        let bright: Vec<bool> = grid.cells.iter().map(|c| flux(c) > BRIGHT_FLUX_RATIO * mean_flux).collect();
-        let dirs: Vec<[f64; 3]> = grid.cells.iter().map(|c| c.dir).collect();
-        let (fine_dirs, fine_of_cell) = fine_map_groups(grid, &bright);
-        let maps = ShadowMaps::build(bvh.mesh(), &dirs, &fine_dirs, &fine_of_cell, threads);
         cells.bright = (0..grid.cells.len()).map(|i| i32::from(maps.bright_map(i).is_some())).collect();
-        PreviewShader { bvh, surface, cells, clusters, children, maps, fine_maps: fine_dirs.len() }
+        PreviewShader { bvh, surface, cells, clusters, children, maps, fine_maps }
     }
 
     /// L_o toward `wo` (unit, from the surface to the eye). Zero for a back face.

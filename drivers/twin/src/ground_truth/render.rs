@@ -14,8 +14,8 @@ use super::light_grid::{LightGrid, Refinement};
 use super::mirror::MirrorSphere;
 use super::occluders::Occluders;
 use super::options::{Image, RenderMode, RenderOptions, Surface, PREVIEW_LIGHT_ROWS};
-use super::preview::PreviewShader;
-use super::shade::{Horizon, Scratch, Shader};
+use super::preview::{PreviewLights, PreviewShader};
+use super::shade::{Scratch, Shader};
 use super::source::ProbeSource;
 use crate::geometry::{Bvh, Camera, Ray};
 
@@ -89,16 +89,9 @@ pub fn light_grid_for(scene: &GroundTruthScene<'_>, options: &RenderOptions) -> 
 /// Renders a whole [`GroundTruthScene`].
 pub fn render_ground_truth_scene(scene: &GroundTruthScene<'_>, camera: &Camera, options: &RenderOptions) -> Result<Image, GroundTruthError> {
     check(options, &scene.surface)?;
-    let (horizon, spp) = match options.mode {
-        RenderMode::Preview => (Horizon::Merge, 1),
-        RenderMode::Reference => (Horizon::SplitEach, options.samples_per_pixel),
-    };
     let grid = light_grid_for(scene, options)?;
     let bvh = scene.bvh;
-    let threads = match options.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    };
+    let threads = thread_count(options);
     let occluders;
     let shader = match options.mode {
         RenderMode::Reference => {
@@ -107,9 +100,41 @@ pub fn render_ground_truth_scene(scene: &GroundTruthScene<'_>, camera: &Camera, 
             // origin): 1e-9 of the object's size, far below any feature, far above
             // rounding.
             occluders = Occluders::build(bvh.mesh(), 1e-9 * size_m);
-            AnyShader::Reference(Shader { bvh, occluders: &occluders, grid: &grid, surface: scene.surface, horizon })
+            AnyShader::Reference(Shader { bvh, occluders: &occluders, grid: &grid, surface: scene.surface })
         }
         RenderMode::Preview => AnyShader::Preview(PreviewShader::new(bvh, &grid, scene.surface, threads)),
+    };
+    render_with_shader(scene, camera, options, &shader, threads)
+}
+
+/// Preview's lights for `scene` (its light grid and shadow maps), to render several
+/// views of it with [`render_preview_prepared`].
+pub fn prepare_preview_lights(scene: &GroundTruthScene<'_>, options: &RenderOptions) -> Result<PreviewLights, GroundTruthError> {
+    let preview = RenderOptions { mode: RenderMode::Preview, ..options.clone() };
+    check(&preview, &scene.surface)?;
+    Ok(PreviewLights::build(scene.bvh, light_grid_for(scene, &preview)?, thread_count(options)))
+}
+
+/// A Preview render of `scene` over lights [`prepare_preview_lights`] made for it:
+/// the same image as [`render_ground_truth_scene`] in Preview, without rebuilding them.
+pub fn render_preview_prepared(scene: &GroundTruthScene<'_>, camera: &Camera, options: &RenderOptions, lights: &PreviewLights) -> Result<Image, GroundTruthError> {
+    let preview = RenderOptions { mode: RenderMode::Preview, ..options.clone() };
+    check(&preview, &scene.surface)?;
+    let shader = AnyShader::Preview(PreviewShader::with_lights(scene.bvh, lights, scene.surface));
+    render_with_shader(scene, camera, &preview, &shader, thread_count(options))
+}
+
+fn thread_count(options: &RenderOptions) -> usize {
+    match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+}
+
+fn render_with_shader(scene: &GroundTruthScene<'_>, camera: &Camera, options: &RenderOptions, shader: &AnyShader<'_>, threads: usize) -> Result<Image, GroundTruthError> {
+    let spp = match options.mode {
+        RenderMode::Preview => 1,
+        RenderMode::Reference => options.samples_per_pixel,
     };
     let (w, h) = (camera.width_px as usize, camera.height_px as usize);
     let mut rgb = vec![[0.0; 3]; w * h];
@@ -127,7 +152,7 @@ pub fn render_ground_truth_scene(scene: &GroundTruthScene<'_>, camera: &Camera, 
         .map(|(b, ((px, mk), mm))| Mutex::new(Some(Block { row0: b * block_rows, rgb: px, object: mk, mirror: mm })))
         .collect();
     let next = AtomicUsize::new(0);
-    let tracer = Tracer { shader: &shader, scene, camera, spp, seed: options.seed };
+    let tracer = Tracer { shader, scene, camera, spp, seed: options.seed };
     std::thread::scope(|scope| {
         for _ in 0..threads.min(blocks.len()).max(1) {
             scope.spawn(|| {

@@ -5,35 +5,25 @@
 //! when wholly above and (for a Lambertian surface) clear of every possible occluder,
 //! added as `k · n·Σ L M` in one step. Per cell: the exact projected solid angle n·M,
 //! the BRDF at the cell's mean direction, and a shadow ray only if the cell's
-//! direction can reach an occluder. Cells the horizon cuts:
-//! - Reference: each of the cell's 4 × 4 sub-cells as a cell of its own (those still
-//!   cut contribute max(0, n·M_sub), an error of about 0.35 δ² of E for sub-cells of δ
-//!   rad, tested by the furnace);
-//! - Preview: the sub-cells above the horizon merged into one light at their mean
-//!   direction with projected solid angle Σ max(0, n·M_sub) (one BRDF value and one
-//!   shadow ray instead of up to sixteen).
+//! direction can reach an occluder. A cell the horizon cuts is taken as its 4 × 4
+//! sub-cells, each a cell of its own (those still cut contribute max(0, n·M_sub), an
+//! error of about 0.35 δ² of E for sub-cells of δ rad, tested by the furnace). This is
+//! Reference's shader; Preview's (preview.rs) merges a cut cell's sub-cells above the
+//! horizon into one light.
 
 use super::light_grid::{LightCell, LightGrid};
 use super::occluders::{Occluders, PointOccluders};
 use super::options::Surface;
 use super::pixel_brdf::{PixelBrdf, RowCache};
 use super::preview::PreviewScratch;
-use crate::geometry::vec3::{dot, normalized};
+use crate::geometry::vec3::dot;
 use crate::geometry::{Bvh, Hit};
-
-/// How cells cut by the shading horizon are taken (module doc).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Horizon {
-    SplitEach,
-    Merge,
-}
 
 pub(crate) struct Shader<'a> {
     pub bvh: &'a Bvh,
     pub occluders: &'a Occluders,
     pub grid: &'a LightGrid,
     pub surface: Surface<'a>,
-    pub horizon: Horizon,
 }
 
 /// What a worker thread keeps between pixels (no allocation per pixel).
@@ -131,27 +121,9 @@ impl Shader<'_> {
                     ctx.add_cell(&mut total, cell, clear);
                     continue;
                 }
-                match self.horizon {
-                    Horizon::SplitEach => {
-                        for sub in subs {
-                            ctx.add_cell(&mut total, sub, clear);
-                        }
-                    }
-                    Horizon::Merge => {
-                        let (mut m, mut projected_sr) = ([0.0; 3], 0.0);
-                        for sub in subs {
-                            let p = dot(n, sub.dir_integral);
-                            if p > 0.0 {
-                                projected_sr += p;
-                                for (mk, dk) in m.iter_mut().zip(sub.dir_integral) {
-                                    *mk += dk;
-                                }
-                            }
-                        }
-                        if let (true, Some(dir)) = (projected_sr > 0.0, normalized(m)) {
-                            ctx.add(&mut total, cell.radiance, dir, projected_sr, clear);
-                        }
-                    }
+                // Cut by the horizon: each sub-cell on its own side of it.
+                for sub in subs {
+                    ctx.add_cell(&mut total, sub, clear);
                 }
             }
         }

@@ -242,3 +242,24 @@ fn analytic_and_latlong_sources_agree() {
     let _ = probe.irradiance([0.0, 0.0, 1.0]);
 }
 
+
+/// A view rendered over prepared Preview lights is the plain Preview render, bit for
+/// bit, and the lights serve a second view as well.
+#[test]
+fn prepared_preview_lights_render_what_a_preview_render_does() {
+    use crate::ground_truth::{prepare_preview_lights, render_ground_truth_scene, render_preview_prepared, GroundTruthScene, RenderMode, RenderOptions, Surface};
+    let bvh = crate::geometry::Bvh::build(&vilcap_scene::mesh::builtin::default_object()).unwrap();
+    let material = crate::ground_truth::preview_scene_material().unwrap();
+    let probe = crate::ground_truth::preview_scene_probe(64).unwrap();
+    let env = vilcap_scene::probe::EnvRotation::spin(0.4).unwrap();
+    let scene = GroundTruthScene { bvh: &bvh, surface: Surface::Material(&material), probe: &probe, env: &env, mask: None, mirror_spheres: &[] };
+    let options = RenderOptions { mode: RenderMode::Preview, ..RenderOptions::default() };
+    let lights = prepare_preview_lights(&scene, &options).unwrap();
+    for eye in [[0.15, -0.11, 0.08], [-0.12, 0.1, 0.09]] {
+        let camera = crate::geometry::Camera::look_at(48, 48, 0.5, eye, [0.0; 3], [0.0, 0.0, 1.0]).unwrap();
+        let plain = render_ground_truth_scene(&scene, &camera, &options).unwrap();
+        let prepared = render_preview_prepared(&scene, &camera, &options, &lights).unwrap();
+        assert!(plain.object_mask.iter().any(|m| *m));
+        assert_eq!(plain.rgb, prepared.rgb, "view from {eye:?}");
+    }
+}
