@@ -188,17 +188,24 @@ fn save_bench_calibration(dir: &Path, keep_screen: bool) -> ContentHash {
     set.save(dir, "calibration").unwrap().content_hash
 }
 
-#[test]
-fn a_capture_composes_its_probe_frames_from_the_rig_calibration_file() {
+/// `PROBE_SEQUENCE` captured on the bench rig (plain pan/tilt, projector and camera
+/// through the real-rig path) with `save_bench_calibration(keep_screen)`.
+fn probe_capture(keep_screen: bool) -> (tempfile::TempDir, std::process::Output) {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("bench");
     std::fs::create_dir_all(&dir).unwrap();
-    let hash = save_bench_calibration(&dir, true);
+    let hash = save_bench_calibration(&dir, keep_screen);
     write_rig_file(&dir, PLAIN_PAN_TILT, "sim", &hash);
     let seq = tmp.path().join("probe-capture.toml");
     std::fs::write(&seq, PROBE_SEQUENCE).unwrap();
+    let out = vilcap_cmd_in(&tmp.path().join("runs"), tmp.path(), &["capture", seq.to_str().unwrap()]).output().unwrap();
+    (tmp, out)
+}
+
+#[test]
+fn a_capture_composes_its_probe_frames_from_the_rig_calibration_file() {
+    let (tmp, out) = probe_capture(true);
     let runs = tmp.path().join("runs");
-    let out = vilcap_cmd_in(&runs, tmp.path(), &["capture", seq.to_str().unwrap()]).output().unwrap();
     assert_eq!(out.status.code(), Some(0), "capture: {}", String::from_utf8_lossy(&out.stderr));
     let run = only_run(&runs);
     let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap();
@@ -221,15 +228,8 @@ fn a_capture_composes_its_probe_frames_from_the_rig_calibration_file() {
 
 #[test]
 fn a_probe_capture_on_a_calibration_without_a_screen_stops_before_moving_naming_file_and_table() {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("bench");
-    std::fs::create_dir_all(&dir).unwrap();
-    let hash = save_bench_calibration(&dir, false);
-    write_rig_file(&dir, PLAIN_PAN_TILT, "sim", &hash);
-    let seq = tmp.path().join("probe-capture.toml");
-    std::fs::write(&seq, PROBE_SEQUENCE).unwrap();
+    let (tmp, out) = probe_capture(false);
     let runs = tmp.path().join("runs");
-    let out = vilcap_cmd_in(&runs, tmp.path(), &["capture", seq.to_str().unwrap()]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_ne!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("calibration.toml") && err.contains("screen"), "names the file and the table: {err}");
