@@ -92,6 +92,7 @@ pub fn plan_probe_mips(probe: &crate::plan::PlanProbe) -> Result<ProbeMips, Stri
 pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet, camera: &str, probe: &crate::plan::PlanProbe, object_point_board_m: Point3<f64>) -> Result<ProbeFrames, String> {
     use vilcap_illumination::compose::{white_region_scales, RegionGrid};
     use vilcap_illumination::levels::LevelRange;
+    check_compose_tables(set, camera).map_err(|e| e.to_string())?;
     let screen = set.require_screen().map_err(|e| e.to_string())?;
     let response = set.require_projector_response().map_err(|e| e.to_string())?;
     let mixing = set.require_mixing(camera).map_err(|e| e.to_string())?;
@@ -99,14 +100,8 @@ pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet,
     let colour = set.camera(camera).and_then(|c| c.colour.as_ref());
     let pixels = ScreenPixels::from_calibration(screen, set.screen_flat_field.as_ref(), RegionGrid { columns: 1, rows: 1 }).map_err(|e| e.to_string())?;
     let scales = match &set.region_scales {
-        Some(s) if s.scales_counts_per_sec.len() == 1 => s.scales_counts_per_sec.clone(),
-        Some(s) => {
-            return Err(format!(
-                "{}: region_scales holds {} regions; probe frames are composed on one region",
-                set.source.file,
-                s.scales_counts_per_sec.len()
-            ))
-        }
+        // One region (check_compose_tables).
+        Some(s) => s.scales_counts_per_sec.clone(),
         None => white_region_scales(&pixels, mixing, response, colour).map_err(|e| e.to_string())?,
     };
     let range = LevelRange::new(probe.level_min, probe.level_max).map_err(|e| e.to_string())?;
@@ -116,6 +111,25 @@ pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet,
     let mips = plan_probe_mips(probe)?;
     let board_pose: BoardPose = Box::new(move |v: View| kinematics.world_from_board(v.pan_rad, v.tilt_rad));
     Ok(ProbeFrames::new(pixels, setup, mips, env, object_point_board_m, board_pose))
+}
+
+/// Whether `set` holds what composing probe frames for `camera` needs (the rule
+/// `calibration_probe_frames` starts with; `vilcap capture` and `plan --capture` ask it
+/// before a run folder exists): the screen, the projector response, the camera's
+/// mixing, the pan/tilt kinematics, and region scales for one region if any.
+pub fn check_compose_tables(set: &vilcap_scene::calibration::CalibrationSet, camera: &str) -> Result<(), vilcap_scene::calibration::CalibrationError> {
+    set.require_screen()?;
+    set.require_projector_response()?;
+    set.require_mixing(camera)?;
+    set.require_pan_tilt()?;
+    match &set.region_scales {
+        Some(s) if s.scales_counts_per_sec.len() != 1 => Err(vilcap_scene::calibration::CalibrationError::MissingTable {
+            file: set.source.file.clone(),
+            table: "region_scales".into(),
+            hint: format!("it holds {} regions; probe frames are composed on one region", s.scales_counts_per_sec.len()),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// The twin's true calibration of a rig's `[world]` at the engine's projector

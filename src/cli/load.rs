@@ -16,6 +16,9 @@ pub fn load_plan(sequence: Option<&Path>, global: &Global, dry_run: bool) -> Res
     let rig = resolve_rig(&seq, &opts)?;
     check_calibration_content(&rig)?;
     let plan = compile(&seq, &rig, &opts)?;
+    if !dry_run && plan.probe.is_some() {
+        check_compose_calibration(&rig, &plan)?;
+    }
     let free = free_space(&global.runs_root).map_err(|e| {
         InputError::new(InputErrorKind::Io, global.runs_root.display().to_string(), format!("cannot read free space: {e}"))
     })?;
@@ -32,6 +35,24 @@ pub fn check_calibration_content(rig: &LoadedRig) -> Result<()> {
         Ok(_) => Ok(()),
         // As an input error, so it exits as bad input.
         Err(CalibrationError::Input(e)) => Err(e.into()),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// A capture with a probe composes its frames from the rig's calibration
+/// (`probe_frames::check_compose_tables`): a table it lacks is bad input, named with
+/// the file before a run folder exists.
+fn check_compose_calibration(rig: &LoadedRig, plan: &Plan) -> Result<()> {
+    use vilcap_scene::calibration::CalibrationError;
+    let Some(set) = rig.load_calibration()? else {
+        return Err(InputError::new(InputErrorKind::Contradiction, rig.source.clone(), "the plan shows a light probe, and an embedded rig has no calibration file to compose it from").field("calibration_file").into());
+    };
+    let camera = plan.template.cameras.first().map(String::as_str).unwrap_or_default();
+    match vilcap::probe_frames::check_compose_tables(&set, camera) {
+        Ok(()) => Ok(()),
+        Err(CalibrationError::MissingTable { file, table, hint }) => {
+            Err(InputError::new(InputErrorKind::Contradiction, file, format!("the plan shows a light probe, composed from this calibration, which has no usable `{table}` table: {hint}")).field(table).into())
+        }
         Err(e) => Err(e.into()),
     }
 }

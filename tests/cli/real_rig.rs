@@ -231,9 +231,13 @@ fn a_probe_capture_on_a_calibration_without_a_screen_stops_before_moving_naming_
     let (tmp, out) = probe_capture(false);
     let runs = tmp.path().join("runs");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_ne!(out.status.code(), Some(0), "{err}");
-    assert!(err.contains("calibration.toml") && err.contains("screen"), "names the file and the table: {err}");
-    let run = only_run(&runs);
-    let journal = std::fs::read_to_string(run.join("journal.jsonl")).unwrap_or_default();
-    assert!(!journal.contains("\"kind\":\"frame\""), "nothing was shown or grabbed: {journal}");
+    assert_eq!(out.status.code(), Some(2), "bad input: {err}");
+    assert!(err.contains("calibration.toml") && err.contains("`screen`"), "names the file and the table: {err}");
+    // Refused with the plan, before a run folder exists (nothing shown, nothing moved).
+    assert!(vilcap::records::RunDir::list(&runs).map_or(true, |r| r.is_empty()), "no run was started");
+    // `plan --capture` says the same before the capture day.
+    let seq = tmp.path().join("probe-capture.toml");
+    let plan = vilcap_cmd_in(&runs, tmp.path(), &["plan", "--capture", seq.to_str().unwrap()]).output().unwrap();
+    assert_eq!(plan.status.code(), Some(2), "{}", String::from_utf8_lossy(&plan.stderr));
+    assert!(String::from_utf8_lossy(&plan.stderr).contains("`screen`"));
 }
