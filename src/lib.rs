@@ -8,6 +8,7 @@ pub mod crash;
 pub mod embedded;
 pub mod engine;
 pub mod plan;
+pub mod plan_windows;
 pub mod probe_frames;
 pub mod real_cameras;
 pub mod real_devices;

@@ -7,8 +7,14 @@ use std::process::ExitCode;
 use vilcap::plan::{summary, Segment};
 
 pub fn run(args: &PlanArgs, global: &Global) -> Result<ExitCode> {
-    let (plan, _rig) = load_plan(args.sequence.as_deref(), global, !args.capture)?;
+    let (plan, rig) = load_plan(args.sequence.as_deref(), global, !args.capture)?;
     print!("{}", summary(&plan));
+    // What a probe plan lights, where the rig's [world] says where the screen is.
+    if plan.probe.is_some() {
+        if let Some(windows) = vilcap::plan_windows::plan_windows(&plan, &rig).map_err(|e| anyhow::anyhow!("rig {}: the probe's windows: {e}", rig.rig.name))? {
+            print!("{}", windows.report());
+        }
+    }
     if args.steps {
         for segment in &plan.segments {
             if let Segment::Fixed { poses } = segment {
