@@ -92,16 +92,11 @@ pub fn plan_probe_mips(probe: &crate::plan::PlanProbe) -> Result<ProbeMips, Stri
 pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet, camera: &str, probe: &crate::plan::PlanProbe, object_point_board_m: Point3<f64>) -> Result<ProbeFrames, String> {
     use vilcap_illumination::compose::{white_region_scales, RegionGrid};
     use vilcap_illumination::levels::LevelRange;
-    check_compose_tables(set, camera).map_err(|e| e.to_string())?;
-    let screen = set.require_screen().map_err(|e| e.to_string())?;
-    let response = set.require_projector_response().map_err(|e| e.to_string())?;
-    let mixing = set.require_mixing(camera).map_err(|e| e.to_string())?;
-    let kinematics = set.require_pan_tilt().map_err(|e| e.to_string())?.clone();
-    let colour = set.camera(camera).and_then(|c| c.colour.as_ref());
+    let ComposeTables { screen, response, mixing, colour, kinematics, region_scales } = compose_tables(set, camera).map_err(|e| e.to_string())?;
+    let kinematics = kinematics.clone();
     let pixels = ScreenPixels::from_calibration(screen, set.screen_flat_field.as_ref(), RegionGrid { columns: 1, rows: 1 }).map_err(|e| e.to_string())?;
-    let scales = match &set.region_scales {
-        // One region (check_compose_tables).
-        Some(s) => s.scales_counts_per_sec.clone(),
+    let scales = match region_scales {
+        Some(s) => s.to_vec(),
         None => white_region_scales(&pixels, mixing, response, colour).map_err(|e| e.to_string())?,
     };
     let range = LevelRange::new(probe.level_min, probe.level_max).map_err(|e| e.to_string())?;
@@ -113,23 +108,35 @@ pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet,
     Ok(ProbeFrames::new(pixels, setup, mips, env, object_point_board_m, board_pose))
 }
 
-/// Whether `set` holds what composing probe frames for `camera` needs (the rule
-/// `calibration_probe_frames` starts with; `vilcap capture` and `plan --capture` ask it
-/// before a run folder exists): the screen, the projector response, the camera's
-/// mixing, the pan/tilt kinematics, and region scales for one region if any.
-pub fn check_compose_tables(set: &vilcap_scene::calibration::CalibrationSet, camera: &str) -> Result<(), vilcap_scene::calibration::CalibrationError> {
-    set.require_screen()?;
-    set.require_projector_response()?;
-    set.require_mixing(camera)?;
-    set.require_pan_tilt()?;
-    match &set.region_scales {
-        Some(s) if s.scales_counts_per_sec.len() != 1 => Err(vilcap_scene::calibration::CalibrationError::MissingTable {
-            file: set.source.file.clone(),
-            table: "region_scales".into(),
-            hint: format!("it holds {} regions; probe frames are composed on one region", s.scales_counts_per_sec.len()),
-        }),
-        _ => Ok(()),
-    }
+/// What composing probe frames for one camera takes from a calibration set.
+pub struct ComposeTables<'a> {
+    pub screen: &'a vilcap_scene::calibration::ScreenGeometry,
+    pub response: &'a vilcap_scene::calibration::ProjectorResponse,
+    pub mixing: &'a vilcap_scene::calibration::Mixing,
+    /// `C`, where calibrated.
+    pub colour: Option<&'a vilcap_scene::calibration::ColourTransform>,
+    pub kinematics: &'a vilcap_scene::calibration::PanTiltKinematics,
+    /// The one region's calibrated scale, where calibrated.
+    pub region_scales: Option<&'a [f64]>,
+}
+
+/// The tables of `set` that composing for `camera` needs (what `calibration_probe_frames`
+/// reads; `vilcap capture` and `plan --capture` ask it before a run folder exists): the
+/// screen, the projector response, the camera's mixing, the pan/tilt kinematics, and
+/// region scales for one region if any; the first missing one is the error.
+pub fn compose_tables<'a>(set: &'a vilcap_scene::calibration::CalibrationSet, camera: &str) -> Result<ComposeTables<'a>, vilcap_scene::calibration::CalibrationError> {
+    let (screen, response, mixing, kinematics) = (set.require_screen()?, set.require_projector_response()?, set.require_mixing(camera)?, set.require_pan_tilt()?);
+    let region_scales = match &set.region_scales {
+        Some(s) if s.scales_counts_per_sec.len() != 1 => {
+            return Err(vilcap_scene::calibration::CalibrationError::MissingTable {
+                file: set.source.file.clone(),
+                table: "region_scales".into(),
+                hint: format!("it holds {} regions; probe frames are composed on one region", s.scales_counts_per_sec.len()),
+            })
+        }
+        s => s.as_ref().map(|s| s.scales_counts_per_sec.as_slice()),
+    };
+    Ok(ComposeTables { screen, response, mixing, colour: set.camera(camera).and_then(|c| c.colour.as_ref()), kinematics, region_scales })
 }
 
 /// The twin's true calibration of a rig's `[world]` at the engine's projector

@@ -339,10 +339,7 @@ fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64
         slf_run: opts.is_some().then_some(run),
     };
     // A resumed capture composes from the calibration it was planned with.
-    let capture_composer = match opts {
-        Some(_) => capture_composer(rig, plan_file.rig_folder.as_deref(), &plan_file.plan, plan_file.dry_run)?,
-        None => None,
-    };
+    let capture_composer = if opts.is_some() { capture_composer(rig, plan_file.rig_folder.as_deref(), &plan_file.plan, plan_file.dry_run)? } else { None };
     let mut devices = devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))?;
     devices.composer = devices.composer.or(capture_composer);
     Ok(devices)

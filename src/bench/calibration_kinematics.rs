@@ -208,12 +208,18 @@ impl KinematicsMeasurement {
 /// preview before it measures).
 pub fn kinematics_look(unit: &TwinUnit, k: usize, seed: u64, threads: usize) -> Result<Frame, String> {
     let scene = BoardScene::new(seed, threads.max(1))?;
-    let truth = unit.physics.kinematics();
-    let camera_from_world = world_from_camera(&unit.physics).inverse();
-    let board_from_tag = board_from_tag(&scene);
+    let camera_from_tag = true_camera_from_tag(unit, board_from_tag(&scene));
     let u = 0.5 + 0.25 * (0.9 * k as f64).sin();
     let (_, angles) = unit.pose(lerp(unit.pan_range_rad, u), lerp(unit.tilt_range_rad, 0.5), seed, k as u64);
-    scene.frame(&(camera_from_world * truth.world_from_board(angles[0], angles[1]) * board_from_tag), k)
+    scene.frame(&camera_from_tag(angles), k)
+}
+
+/// The tag board's true pose in the pose camera at the unit's true angles: what the
+/// twin renders the images with (nothing else uses it).
+fn true_camera_from_tag(unit: &TwinUnit, board_from_tag: Isometry3<f64>) -> impl Fn([f64; 2]) -> Isometry3<f64> {
+    let truth = unit.physics.kinematics();
+    let camera_from_world = world_from_camera(&unit.physics).inverse();
+    move |angles| camera_from_world * truth.world_from_board(angles[0], angles[1]) * board_from_tag
 }
 
 /// Renders and tracks a `pan_steps` × `tilt_steps` grid of `unit`'s poses evenly over
@@ -225,13 +231,10 @@ pub fn measure_kinematics(unit: &TwinUnit, pan_steps: usize, tilt_steps: usize, 
     }
     let scene = BoardScene::new(seed, threads.max(1))?;
     let mut tracker = AprilTagTracker::new("kinematics-bench-tracker", &scene.board, scene.intrinsics(), &TrackerConfig::default()).map_err(|e| e.to_string())?;
-    let truth: PanTiltKinematics = unit.physics.kinematics();
     let world_from_camera = world_from_camera(&unit.physics);
-    let camera_from_world = world_from_camera.inverse();
     let board_from_tag = board_from_tag(&scene);
     let centre = scene.centre_m();
-    // The true board pose renders the images (the twin's world), nothing else uses it.
-    let camera_from_tag = |angles: [f64; 2]| camera_from_world * truth.world_from_board(angles[0], angles[1]) * board_from_tag;
+    let camera_from_tag = true_camera_from_tag(unit, board_from_tag);
 
     let started = Instant::now();
     let mut observations = Vec::new();

@@ -40,7 +40,7 @@ pub fn check_calibration_content(rig: &LoadedRig) -> Result<()> {
 }
 
 /// A capture with a probe composes its frames from the rig's calibration
-/// (`probe_frames::check_compose_tables`): a table it lacks is bad input, named with
+/// (`probe_frames::compose_tables`): a table it lacks is bad input, named with
 /// the file before a run folder exists.
 fn check_compose_calibration(rig: &LoadedRig, plan: &Plan) -> Result<()> {
     use vilcap_scene::calibration::CalibrationError;
@@ -48,8 +48,8 @@ fn check_compose_calibration(rig: &LoadedRig, plan: &Plan) -> Result<()> {
         return Err(InputError::new(InputErrorKind::Contradiction, rig.source.clone(), "the plan shows a light probe, and an embedded rig has no calibration file to compose it from").field("calibration_file").into());
     };
     let camera = plan.template.cameras.first().map(String::as_str).unwrap_or_default();
-    match vilcap::probe_frames::check_compose_tables(&set, camera) {
-        Ok(()) => Ok(()),
+    match vilcap::probe_frames::compose_tables(&set, camera) {
+        Ok(_) => Ok(()),
         Err(CalibrationError::MissingTable { file, table, hint }) => {
             Err(InputError::new(InputErrorKind::Contradiction, file, format!("the plan shows a light probe, composed from this calibration, which has no usable `{table}` table: {hint}")).field(table).into())
         }

@@ -117,11 +117,6 @@ impl PreviewLights {
         let (maps, fine_maps) = build_maps(bvh, &grid, threads);
         PreviewLights { grid, maps, fine_maps }
     }
-
-    /// Light cells of the grid (after refinement).
-    pub fn cell_count(&self) -> usize {
-        self.grid.cells.len()
-    }
 }
 
 /// One shadow map per cell of `grid` (bright cells' finer, shared by near ones), and
