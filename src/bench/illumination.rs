@@ -12,8 +12,8 @@ use vilcap_illumination::levels::{split_max_error_local_steps, LevelRange, Showa
 pub const LEVELS: (i32, i32) = (-2, 3);
 /// Log-spaced values per decade in the split scan (plus every exact drive value).
 pub const SPLIT_SAMPLES_PER_DECADE: usize = 20_000;
-/// Frames timed for compose_ms and demux_fps.
-pub const COMPOSE_TIMING_FRAMES: u32 = 40;
+/// Poses timed for compose_ms (each composed at all six levels), frames for demux_fps.
+pub const COMPOSE_TIMING_POSES: u32 = 8;
 pub const DEMUX_TIMING_FRAMES: u32 = 300;
 
 pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
@@ -37,8 +37,13 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.extend(crate::bench::illumination_pose::figures()?);
     }
     if timing {
-        let ms = crate::bench::illumination_rig::compose_ms(&lab, COMPOSE_TIMING_FRAMES)?;
-        out.push(Figure::new("compose_ms", ms, "ms", Bound::AtMost(30.0), Kind::Timing));
+        // A frame as a capture composes it: the frames of a pose share the pose pass
+        // (probe lookup, colour, the split at every level), each frame picks its levels.
+        let compose = crate::bench::illumination_rig::compose_timing(&lab, COMPOSE_TIMING_POSES)?;
+        out.push(Figure::new("compose_ms", compose.per_frame_ms, "ms", Bound::AtMost(30.0), Kind::Timing));
+        out.push(Figure::new("compose_first_frame_of_pose_ms", compose.first_frame_of_pose_ms, "ms", Bound::Reported, Kind::Timing));
+        out.push(Figure::new("compose_later_frame_ms", compose.later_frame_ms, "ms", Bound::Reported, Kind::Timing));
+        out.push(Figure::new("compose_mixed_levels_frame_ms", compose.mixed_levels_frame_ms, "ms", Bound::Reported, Kind::Timing));
         let fps = crate::bench::illumination_rig::demux_fps(1024, 768, DEMUX_TIMING_FRAMES)?;
         out.push(Figure::new("demux_fps", fps, "frames/s", Bound::AtLeast(300.0), Kind::Timing));
     }

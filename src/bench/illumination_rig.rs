@@ -175,20 +175,74 @@ pub fn hot_direction_error_deg(lab: &LabCompose) -> Result<f64, String> {
     Ok(centroid.normalize().dot(&Vector3::from(hot)).clamp(-1.0, 1.0).acos().to_degrees())
 }
 
-/// One 1024 × 768 composite on the software GPU, dispatch to done, mean over frames.
-pub fn compose_ms(lab: &LabCompose, frames: u32) -> Result<f64, String> {
+/// Composing on the software GPU, 1024 × 768, dispatch to done (milliseconds).
+#[derive(Debug, Clone, Copy)]
+pub struct ComposeTiming {
+    /// Per frame over whole poses as a capture composes them: each pose's frames, one
+    /// per level with all regions showing it, the first of them running the pose pass.
+    pub per_frame_ms: f64,
+    /// A pose's first frame (pose pass and frame pass).
+    pub first_frame_of_pose_ms: f64,
+    /// A later frame of the same pose, every region at one level (a copy of the pose
+    /// pass's drives for that level).
+    pub later_frame_ms: f64,
+    /// A later frame with the regions at different levels (the frame pass).
+    pub mixed_levels_frame_ms: f64,
+}
+
+/// `poses` distinct poses (the board turned a little each time), each composed at every
+/// level once, after one untimed frame (shader compilation and first-use costs).
+pub fn compose_timing(lab: &LabCompose, poses: u32) -> Result<ComposeTiming, String> {
     let mips = sky_mips()?;
     let mut composer = gpu(lab, &mips)?;
-    let levels = vec![Some(0); lab.setup.regions.len()];
-    // One untimed frame: shader compilation and first-use costs are not per frame.
-    composer.compose(&lab.pose, &levels).map_err(|e| e.to_string())?;
-    composer.wait().map_err(|e| e.to_string())?;
-    let start = Instant::now();
-    for _ in 0..frames {
-        composer.compose(&lab.pose, &levels).map_err(|e| e.to_string())?;
+    let pose_at = |k: u32| {
+        let mut pose = lab.pose;
+        // A turn of k · 0.01 rad about the probe's z: a new pose, the same work.
+        let (c, s) = ((0.01 * f64::from(k + 1)).cos() as f32, (0.01 * f64::from(k + 1)).sin() as f32);
+        let m = lab.pose.probe_from_world;
+        for j in 0..3 {
+            pose.probe_from_world[0][j] = c * m[0][j] - s * m[1][j];
+            pose.probe_from_world[1][j] = s * m[0][j] + c * m[1][j];
+        }
+        pose
+    };
+    let levels: Vec<Vec<Option<i32>>> = every_level(lab).collect();
+    let run = |composer: &mut GpuComposer, pose: &FramePose, levels: &[Option<i32>]| -> Result<f64, String> {
+        let start = Instant::now();
+        composer.compose(pose, levels).map_err(|e| e.to_string())?;
         composer.wait().map_err(|e| e.to_string())?;
+        Ok(start.elapsed().as_secs_f64() * 1e3)
+    };
+    run(&mut composer, &lab.pose, &levels[0])?;
+    let (mut total, mut first, mut later, mut frames) = (0.0, 0.0, 0.0, 0u32);
+    for k in 0..poses {
+        let pose = pose_at(k);
+        for (li, l) in levels.iter().enumerate() {
+            let ms = run(&mut composer, &pose, l)?;
+            total += ms;
+            frames += 1;
+            if li == 0 {
+                first += ms;
+            } else {
+                later += ms;
+            }
+        }
     }
-    Ok(start.elapsed().as_secs_f64() * 1e3 / f64::from(frames.max(1)))
+    // Regions at different levels, each frame of the last pose.
+    let last = pose_at(poses.saturating_sub(1));
+    let count = lab.setup.range.count();
+    let mut mixed = 0.0;
+    for k in 0..count {
+        let l: Vec<Option<i32>> = (0..lab.setup.regions.len()).map(|r| Some(lab.setup.range.min + ((k + r) % count) as i32)).collect();
+        mixed += run(&mut composer, &last, &l)?;
+    }
+    let poses = f64::from(poses.max(1));
+    Ok(ComposeTiming {
+        per_frame_ms: total / f64::from(frames.max(1)),
+        first_frame_of_pose_ms: first / poses,
+        later_frame_ms: later / (poses * (levels.len().max(2) - 1) as f64),
+        mixed_levels_frame_ms: mixed / count.max(1) as f64,
+    })
 }
 
 /// Raw 12-bit frames through the pose accumulator (linearise, saturation mask,

@@ -1,6 +1,7 @@
-//! The compositing pass on the GPU: `shaders/compose.wgsl` run as a compute shader over
-//! the projector image, writing drive values into an `Rgba8Unorm` storage texture. Its
-//! CPU reference, and the types both take, are vilcap-illumination's `compose` module.
+//! The compositing passes on the GPU: `shaders/compose.wgsl` run as compute shaders over
+//! the projector image (a pose pass keeping every level's drives, then per frame a
+//! frame pass or a copy), writing packed drive values into a storage buffer. Its CPU
+//! reference, and the types both take, are vilcap-illumination's `compose` module.
 
 mod composer;
 mod packing;

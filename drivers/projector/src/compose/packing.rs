@@ -18,20 +18,47 @@ pub struct TableOffsets {
     pub len: u32,
 }
 
-/// Buckets of the showable values' index (`showable_index`): bucket `b` covers
-/// `t ∈ [b/N, (b+1)/N)`. A power of two, so `b/N` and `⌊t·N⌋` are exact in f32.
-pub const SHOWABLE_BUCKETS: u32 = 4096;
+/// Buckets of the showable values' index (`showable_index`), uniform in `u = t^¼`:
+/// bucket `b` holds the `t` with `⌊u·N⌋ = b` (N itself for t = 1). Uniform in `u`
+/// rather than `t`, because a response's steps crowd at its dark end: there a bucket
+/// of equal width in `t` would hold many steps, here it holds at most two for any
+/// response whose steps grow no faster than a power 4 law's.
+pub const SHOWABLE_BUCKETS: u32 = 16_384;
 
-/// Per primary, `SHOWABLE_BUCKETS + 1` entries: the largest `k` with `ĝ_k ≤ b/N`. As
-/// `ĝ` is non-decreasing, the `k` for any `t` in bucket `b` lies between entries `b`
-/// and `b + 1`, so the shader searches one or two entries instead of halving eight
-/// times over 256 (each a storage read, lane by lane on a software rasteriser).
+/// Words per bucket in `showable_index` (one `vec4<u32>` read in the shader).
+pub const INDEX_WORDS: usize = 4;
+
+/// How far past its edges (in buckets) a bucket's range of `t` is taken, so that the
+/// GPU's `sqrt`, which may round differently from the CPU's, cannot put a `t` in a
+/// bucket whose range misses it.
+const BUCKET_MARGIN: f64 = 0.01;
+
+/// The bucket of `t ∈ [0, 1]`, as the shader computes it (f32).
+#[cfg(test)]
+fn showable_bucket(t: f32) -> u32 {
+    ((t.sqrt().sqrt() * SHOWABLE_BUCKETS as f32) as u32).min(SHOWABLE_BUCKETS)
+}
+
+/// Per primary, `SHOWABLE_BUCKETS + 1` entries of four words: `lo | hi << 8`, the least
+/// and largest `k` with `ĝ_k ≤ t` over the bucket's `t`, then the bits of `ĝ_lo`,
+/// `ĝ_lo+1` and `ĝ_lo+2` (+∞ past the table). As `ĝ` is non-decreasing, the `k` for a
+/// `t` in the bucket lies in `lo ..= hi`; where `hi ≤ lo + 2` the shader has `k` and
+/// `ĝ_k` from two comparisons and no search (a loop whose length varies from lane to
+/// lane holds up every lane on a software rasteriser).
 pub fn showable_index(setup: &ComposeSetup) -> Vec<u32> {
-    let mut out = Vec::with_capacity(3 * (SHOWABLE_BUCKETS as usize + 1));
+    let n = f64::from(SHOWABLE_BUCKETS);
+    let mut out = Vec::with_capacity(3 * INDEX_WORDS * (SHOWABLE_BUCKETS as usize + 1));
     for primary in 0..3 {
+        let table = &setup.showable.tables[primary];
+        let shown = |k: u32| table.get(k as usize).map_or(f32::INFINITY, |v| *v).to_bits();
         for b in 0..=SHOWABLE_BUCKETS {
-            let t = b as f32 / SHOWABLE_BUCKETS as f32;
-            out.push(u32::from(setup.showable.floor_index(primary, t)));
+            let t_at = |u: f64| (u.clamp(0.0, 1.0)).powi(4);
+            let t_lo = t_at((f64::from(b) - BUCKET_MARGIN) / n) as f32;
+            let t_hi = t_at((f64::from(b) + 1.0 + BUCKET_MARGIN) / n) as f32;
+            // f32 rounding of the ends: one f32 step outward.
+            let (t_lo, t_hi) = (f32::from_bits(t_lo.to_bits().saturating_sub(u32::from(t_lo > 0.0))), f32::from_bits(t_hi.to_bits() + 1).min(1.0));
+            let (lo, hi) = (u32::from(setup.showable.floor_index(primary, t_lo)), u32::from(setup.showable.floor_index(primary, t_hi)));
+            out.extend([lo | hi << 8, shown(lo), shown(lo + 1), shown(lo + 2)]);
         }
     }
     out
@@ -71,6 +98,8 @@ pub fn pack_tables(setup: &ComposeSetup, mips: &ProbeMips, frame_levels: &[Optio
     for table in &setup.showable.tables {
         words.extend(table.iter().map(|v| v.to_bits()));
     }
+    // The index is read as vec4<u32>, so it starts on a 16-byte boundary.
+    words.resize(words.len().next_multiple_of(INDEX_WORDS), 0);
     let showable_index_at = words.len() as u32;
     words.extend(showable_index(setup));
     let pow10 = words.len() as u32;
@@ -128,7 +157,7 @@ mod tests {
         assert_eq!(&words[at.mip as usize..at.mip as usize + 6], &[0, 8, 4, 32, 4, 2]);
         assert_eq!(at.region - at.row_sr, 4);
         assert_eq!(at.len - at.region, 24);
-        assert_eq!(at.pow10 - at.showable_index, 3 * (SHOWABLE_BUCKETS + 1));
+        assert_eq!(at.pow10 as usize - at.showable_index as usize, 3 * INDEX_WORDS * (SHOWABLE_BUCKETS as usize + 1));
     }
 
     /// The shader's bucketed search, written out: it finds what the binary search
@@ -142,15 +171,31 @@ mod tests {
         };
         let index = showable_index(&setup);
         let n = SHOWABLE_BUCKETS;
+        let mut searched = 0usize;
         for primary in 0..3usize {
             let table = &setup.showable.tables[primary];
-            let entry = |b: u32| index[primary * (n as usize + 1) + b as usize];
+            let entry = |b: u32| {
+                let at = INDEX_WORDS * (primary * (n as usize + 1) + b as usize);
+                (index[at] & 0xFF, index[at] >> 8, [1, 2, 3].map(|i| f32::from_bits(index[at + i])))
+            };
             let mut ts: Vec<f32> = (0..=200_000).map(|i| i as f32 / 200_000.0).collect();
+            // The dark end, where the steps crowd, log-spaced.
+            ts.extend((0..=20_000).map(|i| 10f32.powf(-7.0 + 7.0 * i as f32 / 20_000.0)));
             ts.extend(table.iter().copied());
             ts.extend(table.iter().map(|v| f32::from_bits(v.to_bits().saturating_sub(1))));
             for t in ts.into_iter().filter(|t| (0.0..=1.0).contains(t)) {
-                let b = ((t * n as f32) as u32).min(n);
-                let (mut lo, mut hi) = (entry(b), entry((b + 1).min(n)));
+                let b = showable_bucket(t);
+                let (mut lo, mut hi, shown) = entry(b);
+                assert_eq!(shown[0], table[lo as usize], "bucket {b}: the stored ĝ_lo");
+                let want = setup.showable.floor_index(primary, t);
+                if hi <= lo + 2 {
+                    // The shader's two comparisons.
+                    let k = lo + u32::from(shown[1] <= t) + u32::from(shown[2] <= t);
+                    assert_eq!(k as u8, want, "primary {primary}, t = {t}");
+                    assert_eq!(table[k as usize], [shown[0], shown[1], shown[2]][(k - lo) as usize]);
+                    continue;
+                }
+                searched += 1;
                 while lo < hi {
                     let mid = (lo + hi + 1) / 2;
                     if table[mid as usize] <= t {
@@ -159,8 +204,10 @@ mod tests {
                         hi = mid - 1;
                     }
                 }
-                assert_eq!(lo as u8, setup.showable.floor_index(primary, t), "primary {primary}, t = {t}");
+                assert_eq!(lo as u8, want, "primary {primary}, t = {t}");
             }
         }
+        // On a gamma curve with a knee no bucket needs a search.
+        assert_eq!(searched, 0, "{searched} of the lookups searched");
     }
 }

@@ -78,15 +78,59 @@ fn the_shader_shows_what_the_cpu_reference_shows_within_one_drive_step() {
     assert!(identical as f64 > 0.95 * (6 * 3 * W * H) as f64, "only {identical} drive values agree exactly");
 }
 
+/// The frames of a pose share the pose pass; each frame picks its levels, by the frame
+/// pass (regions at different levels) or by a copy (every region at one level, or
+/// dark). A new pose, probe or mask runs the pose pass again. Checked, with poses
+/// revisited: each level's frame against the CPU reference (the light over all levels
+/// within a drive step), and a frame with regions at different levels and one dark,
+/// pixel by pixel, against those frames.
 #[test]
-fn a_composer_without_a_probe_or_with_a_wrong_mask_says_so() {
+fn frames_of_a_pose_share_its_pass_and_a_new_pose_mask_or_probe_renews_it() {
     let _g = serial();
-    let screen = ScreenPixels::from_calibration(&centred_screen(16, 8, 1.0, 0.5, 1.0), None, RegionGrid { columns: 1, rows: 1 }).unwrap();
-    let mixing = Mixing { format_version: MIXING_FORMAT_VERSION, camera_from_projector: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
-    let setup = ComposeSetup::new(&mixing, &gamma_with_knee_response(2.2, 0.06), None, &[1.0], LevelRange::new(0, 1).unwrap()).unwrap();
-    let config = HeadlessConfig::new("compose-test", 16, 8).with_adapter(AdapterChoice::Software);
+    let screen = ScreenPixels::from_calibration(&centred_screen(W, H, 1.22, 0.91, 0.8), None, RegionGrid { columns: 2, rows: 2 }).unwrap();
+    let mixing = Mixing { format_version: MIXING_FORMAT_VERSION, camera_from_projector: [[900.0, 120.0, 30.0], [200.0, 1100.0, 90.0], [20.0, 150.0, 800.0]] };
+    let range = LevelRange::new(-1, 2).unwrap();
+    let setup = ComposeSetup::new(&mixing, &gamma_with_knee_response(2.2, 0.06), None, &[300.0, 250.0, 280.0, 310.0], range).unwrap();
+    let pose = |turn: f64| {
+        let world_from_board = Isometry3::from_parts(Translation3::new(0.02, 0.0, 0.03), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn));
+        FramePose::new(&world_from_board, Point3::new(0.0, 0.01, 0.0), &Rotation3::identity())
+    };
+    let (a, b) = (pose(0.2), pose(1.1));
+    let config = HeadlessConfig::new("compose-test", W, H).with_adapter(AdapterChoice::Software);
     let mut gpu = GpuComposer::open(&config, &screen, &setup).unwrap();
-    let pose = FramePose::new(&Isometry3::identity(), Point3::origin(), &Rotation3::identity());
-    assert!(gpu.compose(&pose, &[Some(0)]).unwrap_err().to_string().contains("no probe"));
-    assert!(gpu.set_mask(Some(&[1u8; 5])).unwrap_err().to_string().contains("5 values"));
+    let mixed = [Some(2), Some(-1), None, Some(0)];
+    let check = |gpu: &mut GpuComposer, mips: &ProbeMips, pose: &FramePose, mask: Option<&[u8]>, what: &str| {
+        let levels: Vec<i32> = (range.min..=range.max).collect();
+        let got: Vec<Vec<u8>> = levels.iter().map(|l| gpu.compose_rgb(pose, &[Some(*l); 4]).unwrap()).collect();
+        let want: Vec<Vec<u8>> = levels.iter().map(|l| compose_frame(&screen, &setup, pose, mips, mask, &[Some(*l); 4]).unwrap().rgb).collect();
+        let steps = max_error_steps(&setup, &got, &want);
+        assert!(steps <= 1.0, "{what}: {steps} drive steps from the CPU reference");
+        let frame = gpu.compose_rgb(pose, &mixed).unwrap();
+        for (i, px) in frame.chunks_exact(3).enumerate() {
+            let shown = mixed[screen.region[i] as usize].map_or([0; 3], |l| {
+                let at = &got[range.index_of(l).unwrap()][3 * i..3 * i + 3];
+                [at[0], at[1], at[2]]
+            });
+            assert_eq!(px, shown, "{what}: pixel {i} of the mixed frame");
+        }
+        assert!(gpu.compose_rgb(pose, &[None; 4]).unwrap().iter().all(|v| *v == 0), "{what}: a dark frame");
+        want.iter().flatten().filter(|v| **v > 0).count()
+    };
+    let mips = mips();
+    gpu.set_probe(&mips).unwrap();
+    let lit = check(&mut gpu, &mips, &a, None, "pose a");
+    assert!(lit > 10_000, "pose a lights {lit} drive values");
+    check(&mut gpu, &mips, &b, None, "pose b");
+    check(&mut gpu, &mips, &a, None, "pose a again");
+    let mask: Vec<u8> = (0..W * H).map(|i| u8::from((i / W) % 5 != 2)).collect();
+    gpu.set_mask(Some(&mask)).unwrap();
+    check(&mut gpu, &mips, &a, Some(&mask), "pose a, masked");
+    gpu.set_mask(None).unwrap();
+    check(&mut gpu, &mips, &a, None, "pose a, mask removed");
+    // A probe ten times as bright: the pose's drives are made again.
+    let mut brighter = mips.clone();
+    brighter.levels.iter_mut().flat_map(|l| l.rgba.iter_mut()).for_each(|t| t.iter_mut().take(3).for_each(|c| *c *= 10.0));
+    gpu.set_probe(&brighter).unwrap();
+    check(&mut gpu, &brighter, &a, None, "pose a, brighter probe");
+    assert!(gpu.compose(&a, &[Some(3), None, None, None]).unwrap_err().to_string().contains("outside the levels"));
 }
