@@ -2,7 +2,7 @@
 //! ground-truth renderer's furnace test, the materials' directional albedo, the probe
 //! convention seen in a mirrored sphere, the Reference mode's own integration error and
 //! the Preview mode's error and speed; the near-field rig renderer's checks, a corner
-//! screen's wall-to-wall light (path depth 2) among them.
+//! screen's wall-to-wall light (path depth 2) and the room's light among them.
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use vilcap_twin::ground_truth as gt;
@@ -59,6 +59,11 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         out.push(Figure::new("interwall_rel_error", walls.interwall_rel_error, "ratio", Bound::AtMost(rig_checks::INTERWALL_BOUND_REL), Kind::Accuracy));
         out.push(Figure::new("interwall_near_fold_rel_error", walls.near_fold_rel_error, "ratio", Bound::Reported, Kind::Accuracy));
         out.push(Figure::new("interwall_second_order_share", walls.second_order_share, "ratio", Bound::Reported, Kind::Accuracy));
+        // The room (path depth 3): a plate's light off a black-draped lab's walls against
+        // the integrating sphere's closed form.
+        let room = rig_checks::room_check(&RigRenderOptions::default()).map_err(|e| e.to_string())?;
+        out.push(Figure::new("room_rel_error", room.room_rel_error, "ratio", Bound::AtMost(rig_checks::ROOM_BOUND_REL), Kind::Accuracy));
+        out.push(Figure::new("room_share", room.room_share, "ratio", Bound::Reported, Kind::Accuracy));
     }
     if timing {
         let preview = gt::ground_truth_preview_secs(PREVIEW_TIMING_SIZE_PX).map_err(|e| e.to_string())?;

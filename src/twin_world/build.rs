@@ -8,7 +8,7 @@ use vilcap_scene::rig::RigFile;
 use vilcap_scene::world::{rotation_from_forward_up, ScreenShape, World};
 use vilcap_twin::geometry::Camera;
 use vilcap_twin::rig::{
-    BoxOccluder, Flare, LightPaths, ProjectorConfig, RigCamera, RigError, RigObject, RigSurface, RigWorld, ScreenConfig, ScreenPanel,
+    BoxOccluder, Flare, LightPaths, ProjectorConfig, RigCamera, RigError, RigObject, RigSurface, RigWorld, RoomBounce, ScreenConfig, ScreenPanel,
     ScreenReflectance, Spreading, MAX_PATH_DEPTH,
 };
 
@@ -38,11 +38,11 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
     let spec = &world.spec;
 
     let lp = &spec.light_paths;
-    for (on, key) in [(lp.object_interreflection, "object_interreflection"), (lp.board_bounce, "board_bounce"), (lp.room_bounce, "room_bounce")] {
+    for (on, key) in [(lp.object_interreflection, "object_interreflection"), (lp.board_bounce, "board_bounce")] {
         if on {
             return Err(not_modelled(
                 &format!("world.light_paths.{key}"),
-                "the twin renders the screen's light and a corner screen's walls lighting each other, not this; set it to false",
+                "the twin renders the screen's light, a corner screen's walls lighting each other and the room's light, not this; set it to false",
             ));
         }
     }
@@ -55,6 +55,9 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
             "world.light_paths.path_depth",
             "1 with corner_interreflection on: one wall lighting the other is a path of depth 2 (set path_depth ≥ 2, or corner_interreflection = false)".into(),
         ));
+    }
+    if lp.room_bounce && lp.path_depth < 2 {
+        return Err(invalid("world.light_paths.path_depth", "1 with room_bounce on: light off the room is a path of depth 2 (set path_depth ≥ 2, or room_bounce = false)".into()));
     }
     if spec.sphere.is_some() {
         return Err(not_modelled("world.sphere", "the twin's renderer holds a mirror sphere fixed in the rig frame; one on the board is not modelled yet"));
@@ -142,7 +145,12 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         mirror_sphere: None,
         board: None,
         // On a flat screen corner_interreflection means nothing.
-        light_paths: LightPaths { corner_interreflection: corner && lp.corner_interreflection, path_depth: lp.path_depth, ..LightPaths::default() },
+        light_paths: LightPaths {
+            corner_interreflection: corner && lp.corner_interreflection,
+            room: lp.room_bounce.then_some(RoomBounce { reflectance_rel: lp.room_reflectance_fraction, area_m2: lp.room_area_m2 }),
+            path_depth: lp.path_depth,
+            ..LightPaths::default()
+        },
     };
     rig_world.validate().map_err(|source| TwinWorldError::Renderer { rig: name.clone(), source })?;
     Ok(rig_world)

@@ -23,10 +23,12 @@
 //! - Light paths: black level, flare and spreading follow their switches. A corner
 //!   screen's walls lighting each other (`corner_interreflection`) are rendered up to
 //!   `path_depth` (depth 2 is one wall lit by the other; vilcap-twin `rig/interwall.rs`),
-//!   and need `path_depth` ≥ 2; on a flat screen the switch means nothing. What the
+//!   and need `path_depth` ≥ 2; on a flat screen the switch means nothing. The room
+//!   (`room_bounce`, with `room_reflectance_fraction` and `room_area_m2`) is a diffuse
+//!   enclosure lit by the screen (vilcap-twin `rig/room.rs`), with `path_depth − 1`
+//!   reflections in it; it too needs `path_depth` ≥ 2. What the
 //!   renderer does not model is **refused** with the field and the reason
-//!   (`TwinWorldError::NotModelled`): `object_interreflection`, `board_bounce`,
-//!   `room_bounce`. Refused rather than switched off so an image never claims light it
+//!   (`TwinWorldError::NotModelled`): `object_interreflection`, `board_bounce`. Refused rather than switched off so an image never claims light it
 //!   lacks; the rig files that run on the twin state those switches off. A
 //!   `path_depth` above what the switches that are on can use renders what they give.
 //!   A mirror sphere on the board (`[world.sphere]`) is refused too: the renderer's

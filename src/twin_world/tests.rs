@@ -31,6 +31,20 @@ fn bounces_the_renderer_does_not_model_are_refused_with_the_field() {
     assert!(rig_world(&rig.rig, &world, 3).unwrap_err().to_string().contains("does not divide by the decimation 3"));
 }
 
+#[test]
+fn the_room_is_rendered_from_its_reflectance_and_area_at_path_depth_two_or_more() {
+    let rig = sim_rig();
+    let mut world = rig.world.clone().unwrap();
+    world.spec.light_paths.room_bounce = true;
+    let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
+    assert!(e.starts_with("rig sim: world.light_paths.path_depth:") && e.contains("room_bounce"), "{e}");
+    world.spec.light_paths.path_depth = 3;
+    (world.spec.light_paths.room_reflectance_fraction, world.spec.light_paths.room_area_m2) = (0.1, 50.0);
+    let w = rig_world(&rig.rig, &world, 4).unwrap();
+    assert_eq!(w.light_paths.room, Some(vilcap_twin::rig::RoomBounce { reflectance_rel: 0.1, area_m2: 50.0 }));
+    assert_eq!(w.light_paths.path_depth, 3);
+}
+
 fn frame(content: FrameContent) -> ProjectorFrame {
     ProjectorFrame { frame_code: 1, width: 1024, height: 768, content }
 }

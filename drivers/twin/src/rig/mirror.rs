@@ -35,6 +35,8 @@ pub(crate) fn reflect_to_projector(scene: &PoseScene, point_m: [f64; 3], normal:
 pub(crate) enum MirrorTerm {
     Quad { panel: u8, quad_px: [[f64; 2]; 4], fresnel: [f64; 3], cam_from_proj: [[f64; 3]; 3] },
     Point { pixel: Option<u32>, fresnel: [f64; 3] },
+    /// The reflection leaves the rig: Fresnel × the room's radiance (room.rs).
+    Room { fresnel: [f64; 3] },
 }
 
 /// Homography taking `src[i]` to `dst[i]` (4 points; `None` if degenerate).
@@ -73,6 +75,11 @@ pub(crate) fn mirror_term(scene: &PoseScene, cam: &crate::geometry::Camera, cell
     let (point_m, normal, dir) = centre;
     let centre_hit = reflect_to_projector(scene, *point_m, *normal, *dir);
     let Some((panel, uv_c, cos_c)) = centre_hit else {
+        let cos_i = -dot(*dir, *normal);
+        let r = add_scaled(*dir, *normal, 2.0 * cos_i);
+        if scene.world.light_paths.room.is_some() && super::room::reflection_sees_room(scene, add_scaled(*point_m, *normal, 1e-12), r) {
+            return MirrorTerm::Room { fresnel: sphere_fresnel(sphere, cos_i) };
+        }
         return MirrorTerm::Point { pixel: None, fresnel: [0.0; 3] };
     };
     let fresnel = sphere_fresnel(sphere, cos_c);
@@ -103,8 +110,9 @@ pub(crate) fn mirror_term(scene: &PoseScene, cam: &crate::geometry::Camera, cell
 
 /// Radiance-times-area of a cell (cell area normalised to 1) and where its light
 /// lands in the image (`None`: the cell's centre).
-pub(crate) fn integrate(term: &MirrorTerm, screen: &ScreenRadiance) -> ([f64; 3], Option<[f64; 2]>) {
+pub(crate) fn integrate(term: &MirrorTerm, screen: &ScreenRadiance, room: [f64; 3]) -> ([f64; 3], Option<[f64; 2]>) {
     match term {
+        MirrorTerm::Room { fresnel } => ([0, 1, 2].map(|c| fresnel[c] * room[c]), None),
         MirrorTerm::Point { pixel, fresnel } => match pixel {
             Some(i) => {
                 let l = screen.radiance_rel[*i as usize];

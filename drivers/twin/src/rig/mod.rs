@@ -74,6 +74,7 @@ pub(crate) mod polygon;
 mod prepared;
 mod radiance;
 mod render;
+mod room;
 mod scene;
 mod screen;
 mod shade;
@@ -94,7 +95,7 @@ pub use scene::conductor_fresnel;
 pub use screen::{compute_footprints, reflectance_at, Footprint, ScreenFootprints};
 pub use truth::TruthOptions;
 pub use world::{
-    body_behind, knee_response, BoardPlane, BoxOccluder, Flare, LightPaths, MirrorSphere, MAX_PATH_DEPTH, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, ScreenConfig,
+    body_behind, knee_response, BoardPlane, BoxOccluder, Flare, LightPaths, MirrorSphere, MAX_PATH_DEPTH, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, RoomBounce, ScreenConfig,
     ScreenPanel, ScreenReflectance, Spreading,
 };
 

@@ -75,6 +75,9 @@ pub struct RigRenderOptions {
     /// radius only where a larger node's centroid and children's centroids did not all
     /// clear the object (transport.rs); 0 tests every node.
     pub object_visibility_rad: f64,
+    /// With a room (`LightPaths::room`): `n × n` directions per shading point for the
+    /// share of its hemisphere that sees the room (room.rs).
+    pub room_samples_per_axis: u32,
 }
 
 impl Default for RigRenderOptions {
@@ -98,6 +101,7 @@ impl Default for RigRenderOptions {
             cut_edge_opening_rad: 0.04,
             exact_walk_max_lit_pixels: 256,
             object_visibility_rad: 0.3,
+            room_samples_per_axis: 16,
         }
     }
 }
@@ -149,6 +153,8 @@ enum Term {
     Shade(u32),
     Screen(Option<u32>),
     Mirror(MirrorTerm, [f64; 2]),
+    /// The room seen past the rig.
+    Room,
 }
 
 /// The rig a pose cache renders with: borrowed, or shared so the cache can outlive
@@ -179,6 +185,8 @@ pub struct PoseCache<'a> {
     object_mask: Vec<bool>,
     shade_points: Vec<ShadePoint>,
     transport: Option<Transport>,
+    /// Per shading point R(x), with a room (room.rs).
+    room_kernels: Option<Vec<[f32; 3]>>,
     setup_ms: f64,
 }
 
@@ -331,6 +339,9 @@ fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
     if !(o.cut_lobe_opening_fraction > 0.0 && o.cut_lobe_opening_fraction < 1.0) {
         return Err(invalid("cut_lobe_opening_fraction", o.cut_lobe_opening_fraction, "must be in (0, 1)"));
     }
+    if o.room_samples_per_axis == 0 || o.room_samples_per_axis > 64 {
+        return Err(invalid("room_samples_per_axis", o.room_samples_per_axis, "must be in 1..=64"));
+    }
     if let Some(s) = o.psf_sigma_px {
         if !(s > 0.0 && s <= 50.0) {
             return Err(invalid("psf_sigma_px", s, "must be in (0, 50]"));
@@ -372,6 +383,7 @@ impl PreparedRig {
         let cam = self.world.cameras.get(camera).ok_or_else(|| invalid("camera", camera, format!("the rig has {} cameras", self.world.cameras.len())))?.pinhole.clone();
         let scene = self.pose_scene(world_from_board);
         let (s, mc) = (options.samples_per_axis, options.mirror_cells_per_axis);
+        let room_on = self.world.light_paths.room.is_some();
         let built = par_rows(cam.height_px, options.threads, |y| {
             let mut terms = Vec::new();
             let mut points = Vec::new();
@@ -398,8 +410,9 @@ impl PreparedRig {
                                 points.push(sp);
                             }
                             PrimaryHit::Screen { point_m, panel } => terms.push((x, w, Term::Screen(self.screen_pixel(point_m, panel)))),
+                            PrimaryHit::Room if room_on => terms.push((x, w, Term::Room)),
                             // Mirror strata are replaced by the finer mirror cells below.
-                            PrimaryHit::Sphere { .. } | PrimaryHit::Dark => {}
+                            PrimaryHit::Sphere { .. } | PrimaryHit::Dark | PrimaryHit::Room => {}
                         }
                     }
                 }
@@ -439,7 +452,24 @@ impl PreparedRig {
             let params = CutParams { theta_rad: options.cut_opening_angle_rad, edge_theta_rad: options.cut_edge_opening_rad, lobe_fraction: options.cut_lobe_opening_fraction, object_visibility_rad: options.object_visibility_rad };
             Transport::build(self, &scene, &shade_points, params, options.threads)
         });
-        Ok(PoseTerms { camera: cam, rows, object_mask, shade_points, transport })
+        let room_kernels = room_on.then(|| {
+            // Each point's light under a unit-radiance screen: the lit screen's exact share.
+            let unit = ScreenRadiance::intended(self.footprints.clone(), vec![[1.0; 3]; self.footprints.pixels.len()]);
+            let lit_screen: Vec<[f64; 3]> = match (&transport, unit) {
+                (Some(t), Ok(unit)) => {
+                    let moments = NodeMoments::build(self.geometry_tree(), &unit, options.threads);
+                    (0..shade_points.len()).map(|k| t.shade(k, &moments, &unit)).collect()
+                }
+                (None, Ok(unit)) => {
+                    let tree = EmitterTree::build(&unit);
+                    shade_points.iter().map(|sp| shade_fast(&scene, &tree, sp, options.opening_angle_rad, options.lobe_opening_fraction)).collect()
+                }
+                (_, Err(_)) => vec![[0.0; 3]; shade_points.len()],
+            };
+            let lit = |panel: usize, at: [f64; 3]| self.screen_pixel(at, panel).is_some();
+            super::room::room_kernels(&scene, &shade_points, &lit_screen, &lit, options.room_samples_per_axis, options.threads)
+        });
+        Ok(PoseTerms { camera: cam, rows, object_mask, shade_points, transport, room_kernels })
     }
 
     /// The projector pixel whose footprint a screen point lies in.
@@ -474,14 +504,15 @@ struct PoseTerms {
     object_mask: Vec<bool>,
     shade_points: Vec<ShadePoint>,
     transport: Option<Transport>,
+    room_kernels: Option<Vec<[f32; 3]>>,
 }
 
 fn build_pose_cache<'a>(rig: RigRef<'a>, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<PoseCache<'a>, RigError> {
     let t0 = std::time::Instant::now();
     let terms = rig.pose_terms(camera, world_from_board, options)?;
-    let PoseTerms { camera, rows, object_mask, shade_points, transport } = terms;
+    let PoseTerms { camera, rows, object_mask, shade_points, transport, room_kernels } = terms;
     let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
-    Ok(PoseCache { rig, world_from_board: *world_from_board, camera, options: options.clone(), rows, object_mask, shade_points, transport, setup_ms })
+    Ok(PoseCache { rig, world_from_board: *world_from_board, camera, options: options.clone(), rows, object_mask, shade_points, transport, room_kernels, setup_ms })
 }
 
 impl PoseCache<'_> {
@@ -536,6 +567,7 @@ impl PoseCache<'_> {
         let (w, h) = (self.camera.width_px, self.camera.height_px);
         let psf = self.options.psf_sigma_px;
         let (theta, lobe) = (self.options.opening_angle_rad, self.options.lobe_opening_fraction);
+        let room = super::room::room_radiance(&self.rig.world.light_paths, screen);
         let rows = par_rows(h, self.options.threads, |y| {
             let mut row = vec![[0.0; 3]; w as usize];
             let mut records: Vec<([f64; 2], [f64; 3])> = Vec::new();
@@ -550,8 +582,14 @@ impl PoseCache<'_> {
                             (_, _, None, ShadeMode::Reference { emitter_sub_samples }) => shade_reference(&scene, screen, sp, emitter_sub_samples),
                             _ => [0.0; 3],
                         };
+                        let r = self.room_kernels.as_ref().map_or([0.0; 3], |kernels| kernels[*k as usize].map(f64::from));
                         for c in 0..3 {
-                            px[c] += weight * l[c];
+                            px[c] += weight * (l[c] + r[c] * room[c]);
+                        }
+                    }
+                    Term::Room => {
+                        for c in 0..3 {
+                            px[c] += weight * room[c];
                         }
                     }
                     Term::Screen(Some(i)) => {
@@ -562,7 +600,7 @@ impl PoseCache<'_> {
                     }
                     Term::Screen(None) => {}
                     Term::Mirror(m, centre) => {
-                        let (v, at) = integrate(m, screen);
+                        let (v, at) = integrate(m, screen, room);
                         let v = v.map(|c| c * weight);
                         if psf.is_some() {
                             records.push((at.unwrap_or(*centre), v));

@@ -52,7 +52,10 @@ pub(crate) enum PrimaryHit {
     /// Hit point and unit outward normal on the sphere, incoming direction.
     Sphere { point_m: [f64; 3], normal: [f64; 3], dir: [f64; 3] },
     Screen { point_m: [f64; 3], panel: usize },
+    /// A body, or a back face seen through a hole: black.
     Dark,
+    /// Nothing of the rig: the room beyond it (room.rs; black without a room).
+    Room,
 }
 
 pub(crate) struct PoseScene<'a> {
@@ -135,7 +138,7 @@ impl PoseScene<'_> {
     /// The first thing a camera ray (unit `dir`) hits.
     pub fn primary(&self, origin: [f64; 3], dir: [f64; 3]) -> PrimaryHit {
         let mut best_t = f64::INFINITY;
-        let mut best = PrimaryHit::Dark;
+        let mut best = PrimaryHit::Room;
         if let (Some(bvh), Some(ray)) = (self.bvh, self.board_ray(origin, dir)) {
             if let Some(h) = bvh.closest_hit(&ray) {
                 best_t = h.t_m;

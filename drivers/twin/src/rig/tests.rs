@@ -671,3 +671,29 @@ fn wall_light_needs_a_path_of_depth_two_and_a_bounded_depth() {
     w.light_paths.path_depth = 99;
     assert!(field_of(w.validate().unwrap_err()).contains("path_depth"));
 }
+
+#[test]
+fn the_room_lights_a_plate_by_the_integrating_sphere_and_shows_past_the_rig() {
+    let c = crate::rig::checks::room_check(&RigRenderOptions::default()).unwrap();
+    assert!(c.pixels > 100 && c.background_pixels > 100, "{c:?}");
+    assert!(c.room_rel_error < crate::rig::checks::ROOM_BOUND_REL, "{c:?}");
+    assert!(c.background_rel_error < 1e-12, "{c:?}");
+    // A black-draped lab: a few tenths of a per cent of the plate's light.
+    assert!(c.room_share > 1e-3 && c.room_share < 1e-2, "{c:?}");
+}
+
+#[test]
+fn the_room_needs_a_path_of_depth_two_and_a_lab_s_reflectance() {
+    use crate::rig::world::RoomBounce;
+    let mut w = small_world();
+    w.light_paths.room = Some(RoomBounce { reflectance_rel: 0.05, area_m2: 72.0 });
+    w.light_paths.path_depth = 2;
+    assert!(w.validate().is_ok());
+    w.light_paths.path_depth = 1;
+    assert!(field_of(w.validate().unwrap_err()).contains("path_depth"));
+    w.light_paths.path_depth = 2;
+    w.light_paths.room = Some(RoomBounce { reflectance_rel: 0.99, area_m2: 72.0 });
+    assert_eq!(field_of(w.validate().unwrap_err()), "light_paths.room.reflectance_rel");
+    w.light_paths.room = Some(RoomBounce { reflectance_rel: 0.05, area_m2: 0.0 });
+    assert_eq!(field_of(w.validate().unwrap_err()), "light_paths.room.area_m2");
+}

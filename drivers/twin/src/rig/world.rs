@@ -208,20 +208,32 @@ pub struct BoardPlane {
 /// Switches for light paths beyond the direct one, and the path depth: the number of
 /// reflections between the projector and the camera. Depth 1 is screen → surface →
 /// camera (and screen → mirror → camera); a corner screen's walls lighting each other
-/// (interwall.rs) add depths 2 … `path_depth` (screen → screen → … → surface). The
-/// object's own interreflection and the board's and room's bounce are not modelled:
-/// `validate` refuses them when on.
+/// (interwall.rs) add depths 2 … `path_depth` (screen → screen → … → surface); the
+/// room (room.rs) adds screen → room (→ room …) → surface, mirror or camera, with
+/// `path_depth − 1` room reflections. The object's own interreflection and the board's
+/// bounce are not modelled: `validate` refuses them when on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LightPaths {
     pub corner_interreflection: bool,
     pub object_interreflection: bool,
-    pub board_room_bounce: bool,
+    pub board_bounce: bool,
+    /// The room around the rig, `None`: black.
+    pub room: Option<RoomBounce>,
     pub path_depth: u32,
+}
+
+/// The room as a diffuse enclosure (room.rs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoomBounce {
+    /// Mean diffuse reflectance of its surfaces, in [0, 0.95].
+    pub reflectance_rel: f64,
+    /// Inner surface area, m².
+    pub area_m2: f64,
 }
 
 impl Default for LightPaths {
     fn default() -> Self {
-        LightPaths { corner_interreflection: false, object_interreflection: false, board_room_bounce: false, path_depth: 1 }
+        LightPaths { corner_interreflection: false, object_interreflection: false, board_bounce: false, room: None, path_depth: 1 }
     }
 }
 
@@ -388,8 +400,19 @@ impl RigWorld {
         if lp.object_interreflection {
             return Err(RigError::NotModelled("object_interreflection"));
         }
-        if lp.board_room_bounce {
-            return Err(RigError::NotModelled("board_room_bounce"));
+        if lp.board_bounce {
+            return Err(RigError::NotModelled("board_bounce"));
+        }
+        if let Some(room) = &lp.room {
+            if !(0.0..=0.95).contains(&room.reflectance_rel) {
+                return Err(invalid("light_paths.room.reflectance_rel", room.reflectance_rel, "must be in [0, 0.95]"));
+            }
+            if !(room.area_m2.is_finite() && room.area_m2 > 0.0) {
+                return Err(invalid("light_paths.room.area_m2", room.area_m2, "must be positive and finite"));
+            }
+            if lp.path_depth < 2 {
+                return Err(invalid("light_paths.path_depth", lp.path_depth, "light off the room is a path of depth 2: the room needs path_depth ≥ 2"));
+            }
         }
         Ok(())
     }

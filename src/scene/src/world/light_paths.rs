@@ -5,10 +5,14 @@
 //! `path_depth` counts the surface interactions of a path from the screen to the
 //! camera: 1 is direct lighting of the object only; each bounce (object to itself, off
 //! the board, off the room) needs one more.
+//!
+//! The room (`room_bounce`) is a diffuse enclosure of mean reflectance
+//! `room_reflectance_fraction` and inner area `room_area_m2`, lit by what the screen
+//! sends into it (docs/twin.md, The room).
 
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LightPaths {
     pub black_level: bool,
@@ -19,6 +23,10 @@ pub struct LightPaths {
     pub object_interreflection: bool,
     pub board_bounce: bool,
     pub room_bounce: bool,
+    /// The room's mean diffuse reflectance (walls, floor, ceiling, drapes), in [0, 0.95].
+    pub room_reflectance_fraction: f64,
+    /// The room's inner surface area, m².
+    pub room_area_m2: f64,
     pub path_depth: u32,
 }
 
@@ -32,6 +40,9 @@ impl Default for LightPaths {
             object_interreflection: true,
             board_bounce: true,
             room_bounce: false,
+            // A lab draped in black: 5 % over the surface of a 4 × 4 × 2.5 m room.
+            room_reflectance_fraction: 0.05,
+            room_area_m2: 72.0,
             path_depth: 3,
         }
     }

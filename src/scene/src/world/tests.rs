@@ -187,3 +187,12 @@ fn refuses_optics_for_an_unknown_camera_and_a_camera_without_optics() {
     let e = parse(&edit("[simulation]", &format!("[[cameras]]{second}[simulation]"))).unwrap_err();
     assert_eq!(e.to_string(), "twin/rig.toml:49:1: cameras[1].name: camera `cam1` has no [world.cameras.cam1] optics [missing-key]");
 }
+
+#[test]
+fn refuses_a_room_that_is_a_mirror_box_or_smaller_than_a_rig() {
+    let e = parse(&edit("room_bounce = false", "room_bounce = false\nroom_reflectance_fraction = 0.99")).unwrap_err().to_string();
+    assert!(e.starts_with("twin/rig.toml:") && e.contains("world.light_paths.room_reflectance_fraction: 0.99 is not in [0, 0.95]"), "{e}");
+    let e = parse(&edit("room_bounce = false", "room_bounce = false\nroom_area_m2 = 2.0")).unwrap_err().to_string();
+    assert!(e.contains("world.light_paths.room_area_m2: 2 m² is smaller than a room around a rig"), "{e}");
+    assert!(parse(&edit("room_bounce = false", "room_bounce = true\nroom_reflectance_fraction = 0.2\nroom_area_m2 = 40.0")).is_ok());
+}

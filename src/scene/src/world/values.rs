@@ -33,12 +33,33 @@ pub fn check_values(world: &WorldSpec, rig: &RigFile, text: &str, source: &str) 
     if world.light_paths.path_depth == 0 {
         return Err(c.err(K::InvalidValue, "world.light_paths", "path_depth", "0 renders nothing; 1 is direct lighting only"));
     }
+    room(&c, world)?;
     match (&world.witness, &rig.sync) {
         (Some(w), _) => c.positive("world.witness", "card_radiance_rel", &[w.card_radiance_rel])?,
         (None, Some(_)) => {
             return Err(c.err(K::MissingKey, "sync", "code_bits", "a twin rig with [sync] needs [world.witness]: the card the frame code lights"))
         }
         (None, None) => {}
+    }
+    Ok(())
+}
+
+/// Largest room reflectance: an enclosure whose walls keep more than 95 % of the light
+/// is an integrating sphere, not a lab.
+const MAX_ROOM_REFLECTANCE: f64 = 0.95;
+/// Smallest room: it encloses a rig of a metre-sized screen.
+const MIN_ROOM_AREA_M2: f64 = 6.0;
+
+fn room(c: &Checker, w: &WorldSpec) -> Checked {
+    let t = "world.light_paths";
+    let lp = &w.light_paths;
+    c.finite(t, "room_reflectance_fraction", &[lp.room_reflectance_fraction])?;
+    if !(0.0..=MAX_ROOM_REFLECTANCE).contains(&lp.room_reflectance_fraction) {
+        return Err(c.err(K::InvalidValue, t, "room_reflectance_fraction", format!("{} is not in [0, {MAX_ROOM_REFLECTANCE}]", lp.room_reflectance_fraction)));
+    }
+    c.finite(t, "room_area_m2", &[lp.room_area_m2])?;
+    if !(lp.room_area_m2 >= MIN_ROOM_AREA_M2) {
+        return Err(c.err(K::InvalidValue, t, "room_area_m2", format!("{} m² is smaller than a room around a rig ({MIN_ROOM_AREA_M2} m²)", lp.room_area_m2)));
     }
     Ok(())
 }

@@ -40,7 +40,7 @@ pub fn polygon_irradiance(x: [f64; 3], n: [f64; 3], vertices: &[[f64; 3]], l: f6
     0.5 * l * sum.abs()
 }
 
-fn plate(half_m: f64) -> Mesh {
+pub(super) fn plate(half_m: f64) -> Mesh {
     let h = half_m;
     Mesh {
         positions_m: vec![[-h, 0.0, -h], [-h, 0.0, h], [h, 0.0, h], [h, 0.0, -h]],

@@ -5,12 +5,14 @@ mod form_factor;
 mod interwall;
 mod mirror;
 mod reference;
+mod room;
 mod timing;
 
 pub use form_factor::{form_factor_check, polygon_irradiance, FormFactorCheck, FORM_FACTOR_BOUND_REL};
 pub use interwall::{corner_world, interwall_check, InterwallCheck, INTERWALL_BOUND_REL};
 pub use mirror::{mirror_reflection_check, specular_point, MirrorCheck, MIRROR_FLUX_BOUND_REL, MIRROR_POSITION_BOUND_PX};
 pub use reference::{render_vs_reference_check, ReferenceCheck, ReferenceCase, REFERENCE_BOUND_REL, REFERENCE_BOUND_SIGMA};
+pub use room::{room_check, RoomCheck, ROOM_BOUND_REL};
 pub use timing::{frame_timing, frame_timing_with_fov, FrameTiming};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
