@@ -54,7 +54,8 @@ pub fn plan_windows(plan: &Plan, rig: &LoadedRig) -> Result<Option<PlanWindows>,
             Segment::Adaptive { count, .. } => adaptive_poses += count,
         }
     }
-    let sr = |keep: &dyn Fn(u32) -> bool| (0..map.texel_count()).filter(|&t| keep(lit_by[t])).map(|t| map.solid_angle_sr(t)).sum::<f64>();
+    // (+ 0.0: an empty sum of texels is −0.0, printed "-0.000".)
+    let sr = |keep: &dyn Fn(u32) -> bool| (0..map.texel_count()).filter(|&t| keep(lit_by[t])).map(|t| map.solid_angle_sr(t)).sum::<f64>() + 0.0;
     Ok(Some(PlanWindows { poses, union_sr: sr(&|n| n >= 1), overlap_sr: sr(&|n| n >= 2), adaptive_poses }))
 }
 

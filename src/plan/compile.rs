@@ -31,8 +31,11 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
         return Err(faults.whole(InputErrorKind::EmptyPlan, "no [[segments]]: the plan has no poses").field("segments"));
     }
     let mut views = Vec::with_capacity(file.segments.len());
+    let mut directions = Vec::new();
     for (i, entry) in file.segments.iter().enumerate() {
-        views.push(segment_views(&entry.typed(i, faults)?, i, rig, faults)?);
+        let (v, outcomes) = segment_views(&entry.typed(i, faults)?, i, rig, faults)?;
+        views.push(v);
+        directions.extend(outcomes);
     }
 
     let pt = &rig.rig.pan_tilt;
@@ -80,6 +83,7 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
         segments: timeline.segments,
         totals,
         probe,
+        directions,
     })
 }
 

@@ -181,3 +181,52 @@ fn free_bytes_measures_the_nearest_existing_ancestor() {
     assert_eq!(human_bytes(123456), "120.6 KiB");
     assert_eq!(human_bytes(1000), "1000 B");
 }
+
+const DIRECTIONS: &str = include_str!("../../sequences/directions.toml");
+
+/// Directions in the board frame are planned into poses on the rig's world: the ring at
+/// 40° except the azimuth the pan limit forbids, and the low view the tags forbid; each
+/// pose is the planner's, and `vilcap plan` says which cannot be had and why.
+#[test]
+fn directions_are_planned_into_poses_and_the_ones_that_cannot_be_had_say_why() {
+    let f = Fixture::new();
+    let plan = f.compile(DIRECTIONS, true).unwrap();
+    assert_eq!(plan.directions.len(), 9);
+    let had: Vec<usize> = plan.directions.iter().filter(|d| !d.shots.is_empty()).map(|d| d.direction).collect();
+    assert_eq!(had, vec![0, 1, 2, 3, 4, 5, 7]);
+    assert_eq!(plan.totals.poses, 7);
+    let poses = fixed_poses(&plan);
+    for (pose, d) in poses.iter().zip(plan.directions.iter().filter(|d| !d.shots.is_empty())) {
+        let shot = &d.shots[0];
+        assert!((pose.view.pan_rad.to_degrees() - shot.pan_deg).abs() < 1e-9 && (pose.view.tilt_rad.to_degrees() - shot.tilt_deg).abs() < 1e-9);
+        assert!(shot.residual_deg < 0.1 && shot.window_sr > 0.5, "{shot:?}");
+    }
+    // Mirror-image directions about the board's y axis take mirror-image pans.
+    let pan = |i: usize| plan.directions[i].shots[0].pan_deg;
+    assert!((pan(1) + pan(3)).abs() < 0.1, "{} {}", pan(1), pan(3));
+    let why = |i: usize| plan.directions[i].refused.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>().join("; ");
+    assert!(why(6).contains("pan maximum (pan_max_deg)"), "{}", why(6));
+    assert!(why(8).contains("no pan/tilt of this unit"), "{}", why(8));
+    let text = summary(&plan);
+    assert!(text.contains("directions (board frame, toward the camera): 7 of 9 can be had"), "{text}");
+    assert!(text.contains("direction   6  azimuth  270.000°  elevation  40.000°  cannot be had: cam0: no pose"), "{text}");
+}
+
+#[test]
+fn a_directions_segment_is_refused_without_a_world_or_with_no_direction_it_can_have() {
+    let f = Fixture::new();
+    // Only views no pose can give: the segment is an error naming each reason.
+    let text = DIRECTIONS.replacen("[[0.0, 40.0], [45.0, 40.0], [90.0, 40.0], [135.0, 40.0], [180.0, 40.0], [225.0, 40.0], [270.0, 40.0], [315.0, 40.0], [0.0, 5.0]]", "[[270.0, 40.0], [0.0, 5.0]]", 1);
+    let e = f.error(&text).to_string();
+    assert!(e.contains("segments[0].directions_deg") && e.contains("no direction can be had") && e.contains("pan maximum"), "{e}");
+    let e = f.error(&DIRECTIONS.replacen("[0.0, 5.0]]", "[0.0, 95.0]]", 1)).to_string();
+    assert!(e.contains("direction 8: [0, 95]"), "{e}");
+    // The rig without its [world]: planning needs the geometry.
+    let rig_path = f.path().join("sim/rig.toml");
+    let rig = std::fs::read_to_string(&rig_path).unwrap();
+    let (head, tail) = rig.split_at(rig.find("\n[world]").unwrap());
+    let sync = tail.find("\n[sync]").unwrap();
+    std::fs::write(&rig_path, format!("{head}{}", &tail[sync..])).unwrap();
+    let e = f.error(DIRECTIONS).to_string();
+    assert!(e.contains("segments[0].kind") && e.contains("has no [world]") && e.contains("`views` segment"), "{e}");
+}

@@ -1,6 +1,7 @@
 //! Sequences (TOML) → validated, explicit plans.
 
 pub mod compile;
+pub mod directions;
 pub mod disk;
 mod fault;
 mod locate;

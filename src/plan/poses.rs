@@ -1,6 +1,7 @@
 //! Segments → views, refusing any pose (or its backlash approach point) beyond the
 //! rig's pan/tilt limits. Degrees in, radians out.
 
+use super::directions::{plan_directions, DirectionOutcome};
 use super::fault::Faults;
 use super::sequence::{ChooserEntry, SegmentSpec};
 use super::types::{ChooserKind, View};
@@ -15,7 +16,17 @@ pub enum SegmentViews {
     Adaptive { count: usize, candidates: Vec<View>, chooser: ChooserKind },
 }
 
-pub fn segment_views(spec: &SegmentSpec, index: usize, rig: &LoadedRig, faults: Faults) -> Result<SegmentViews, InputError> {
+/// The segment's views; a `directions` segment's are planned, and what became of each
+/// direction comes with them (empty for the other kinds).
+pub fn segment_views(spec: &SegmentSpec, index: usize, rig: &LoadedRig, faults: Faults) -> Result<(SegmentViews, Vec<DirectionOutcome>), InputError> {
+    if let SegmentSpec::Directions { directions_deg } = spec {
+        let (views, outcomes) = plan_directions(directions_deg, index, rig, faults)?;
+        return Ok((SegmentViews::Fixed(views), outcomes));
+    }
+    pan_tilt_views(spec, index, rig, faults).map(|v| (v, Vec::new()))
+}
+
+fn pan_tilt_views(spec: &SegmentSpec, index: usize, rig: &LoadedRig, faults: Faults) -> Result<SegmentViews, InputError> {
     let fault = |kind, key: &str, reason: String| faults.entry(kind, "segments", index, key, reason);
     match spec {
         SegmentSpec::Grid { pan_start_deg, pan_stop_deg, pan_step_deg, tilt_deg } => {
@@ -77,6 +88,7 @@ pub fn segment_views(spec: &SegmentSpec, index: usize, rig: &LoadedRig, faults: 
             };
             Ok(SegmentViews::Adaptive { count: *count, candidates, chooser })
         }
+        SegmentSpec::Directions { .. } => Err(fault(InputErrorKind::Contradiction, "kind", "a directions segment is planned, not read as pan/tilt views".into())),
     }
 }
 
@@ -93,7 +105,7 @@ fn checked_views(views_deg: &[[f64; 2]], rig: &LoadedRig, fault: impl Fn(InputEr
 
 /// A pose and its approach point (below it by the backlash in both axes) must both be
 /// inside the limits: the approach is a real move too.
-fn check_view(pan_deg: f64, tilt_deg: f64, rig: &LoadedRig, fault: impl Fn(InputErrorKind, &str, String) -> InputError) -> Result<(), InputError> {
+pub(super) fn check_view(pan_deg: f64, tilt_deg: f64, rig: &LoadedRig, fault: impl Fn(InputErrorKind, &str, String) -> InputError) -> Result<(), InputError> {
     let pt = &rig.rig.pan_tilt;
     let b = pt.backlash_approach_deg;
     let name = &rig.rig.name;

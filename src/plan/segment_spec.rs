@@ -7,6 +7,7 @@ use vilcap_scene::{InputError, InputErrorKind};
 
 const GRID_KEYS: &[&str] = &["pan_start_deg", "pan_stop_deg", "pan_step_deg", "tilt_deg"];
 const VIEWS_KEYS: &[&str] = &["views_deg"];
+const DIRECTIONS_KEYS: &[&str] = &["directions_deg"];
 const ADAPTIVE_KEYS: &[&str] = &["count", "chooser", "views_deg"];
 
 impl SegmentEntry {
@@ -14,6 +15,7 @@ impl SegmentEntry {
         let allowed = match self.kind {
             SegmentKind::Grid => GRID_KEYS,
             SegmentKind::Views => VIEWS_KEYS,
+            SegmentKind::Directions => DIRECTIONS_KEYS,
             SegmentKind::Adaptive => ADAPTIVE_KEYS,
         };
         for (key, present) in self.present_keys() {
@@ -35,6 +37,7 @@ impl SegmentEntry {
                 tilt_deg: self.tilt_deg.clone().ok_or_else(|| missing("tilt_deg"))?,
             },
             SegmentKind::Views => SegmentSpec::Views { views_deg: self.views_deg.clone().ok_or_else(|| missing("views_deg"))? },
+            SegmentKind::Directions => SegmentSpec::Directions { directions_deg: self.directions_deg.clone().ok_or_else(|| missing("directions_deg"))? },
             SegmentKind::Adaptive => SegmentSpec::Adaptive {
                 count: self.count.ok_or_else(|| missing("count"))?,
                 chooser: self.chooser.ok_or_else(|| missing("chooser"))?,
@@ -43,13 +46,14 @@ impl SegmentEntry {
         })
     }
 
-    fn present_keys(&self) -> [(&'static str, bool); 7] {
+    fn present_keys(&self) -> [(&'static str, bool); 8] {
         [
             ("pan_start_deg", self.pan_start_deg.is_some()),
             ("pan_stop_deg", self.pan_stop_deg.is_some()),
             ("pan_step_deg", self.pan_step_deg.is_some()),
             ("tilt_deg", self.tilt_deg.is_some()),
             ("views_deg", self.views_deg.is_some()),
+            ("directions_deg", self.directions_deg.is_some()),
             ("count", self.count.is_some()),
             ("chooser", self.chooser.is_some()),
         ]

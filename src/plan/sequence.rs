@@ -107,6 +107,9 @@ pub struct SegmentEntry {
     pub tilt_deg: Option<Vec<f64>>,
     #[serde(default)]
     pub views_deg: Option<Vec<[f64; 2]>>,
+    /// `directions` segments: [azimuth, elevation] in the board frame, degrees.
+    #[serde(default)]
+    pub directions_deg: Option<Vec<[f64; 2]>>,
     #[serde(default)]
     pub count: Option<usize>,
     #[serde(default)]
@@ -118,6 +121,8 @@ pub struct SegmentEntry {
 pub enum SegmentKind {
     Grid,
     Views,
+    /// Board-frame view directions, planned into poses (directions.rs).
+    Directions,
     Adaptive,
 }
 
@@ -126,6 +131,7 @@ impl SegmentKind {
         match self {
             SegmentKind::Grid => "grid",
             SegmentKind::Views => "views",
+            SegmentKind::Directions => "directions",
             SegmentKind::Adaptive => "adaptive",
         }
     }
@@ -143,5 +149,6 @@ pub enum ChooserEntry {
 pub enum SegmentSpec {
     Grid { pan_start_deg: f64, pan_stop_deg: f64, pan_step_deg: f64, tilt_deg: Vec<f64> },
     Views { views_deg: Vec<[f64; 2]> },
+    Directions { directions_deg: Vec<[f64; 2]> },
     Adaptive { count: usize, chooser: ChooserEntry, views_deg: Vec<[f64; 2]> },
 }

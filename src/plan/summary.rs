@@ -52,6 +52,24 @@ pub fn summary(plan: &Plan) -> String {
             }
         }
     }
+    if !plan.directions.is_empty() {
+        let had = plan.directions.iter().filter(|d| !d.shots.is_empty()).count();
+        let _ = writeln!(out, "directions (board frame, toward the camera): {had} of {} can be had", plan.directions.len());
+        for d in &plan.directions {
+            let asked = format!("segment {} direction {:>3}  azimuth {:>8.3}°  elevation {:>7.3}°", d.segment, d.direction, d.azimuth_deg, d.elevation_deg);
+            for shot in &d.shots {
+                let _ = writeln!(
+                    out,
+                    "  {asked}  {}: pan {:>8.3}°  tilt {:>7.3}°  (off by {:.2}°)  window {:.3} sr, lights {:.3} sr",
+                    shot.camera, shot.pan_deg, shot.tilt_deg, shot.residual_deg, shot.window_sr, shot.lit_sr
+                );
+            }
+            if d.shots.is_empty() {
+                let why: Vec<String> = d.refused.iter().map(|(camera, reason)| format!("{camera}: {reason}")).collect();
+                let _ = writeln!(out, "  {asked}  cannot be had: {}", why.join("; "));
+            }
+        }
+    }
     out
 }
 

@@ -30,6 +30,9 @@ pub struct Plan {
     pub totals: PlanTotals,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probe: Option<PlanProbe>,
+    /// What became of each direction of the `directions` segments (directions.rs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub directions: Vec<super::directions::DirectionOutcome>,
 }
 
 /// A view: where the pan/tilt puts the object.

@@ -53,7 +53,7 @@ pub enum Refusal {
     ObjectInBeam { centre_world_m: [f64; 3], radius_m: f64 },
     #[error("the tags face {:.1}° away from the camera (at most {:.1}°)", .angle_rad.to_degrees(), .max_rad.to_degrees())]
     TagsTooOblique { angle_rad: f64, max_rad: f64 },
-    #[error("corner {corner} of the tag grid is outside the camera's image (pixel {pixel:?})")]
+    #[error("corner {corner} of the tag grid is {}", match pixel { Some([u, v]) => format!("outside the camera's image or its margin (pixel ({u:.1}, {v:.1}))"), None => "behind the camera".to_string() })]
     BoardOutOfView { corner: usize, pixel: Option<[f64; 2]> },
     #[error("the camera position's window is empty: no lit screen seen from the object")]
     EmptyWindow,

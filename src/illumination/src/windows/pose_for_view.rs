@@ -94,7 +94,7 @@ pub enum PoseError {
     Input(#[from] WindowsError),
     #[error("the camera is at the object's reference point ({distance_m} m from it)")]
     CameraAtObject { distance_m: f64 },
-    #[error("no pan/tilt of this unit makes the camera see the object from this view (closest: {residual_rad} rad off)")]
+    #[error("no pan/tilt of this unit makes the camera see the object from this view (closest: {:.2}° off)", .residual_rad.to_degrees())]
     Unreachable { residual_rad: f64 },
     #[error("the view needs {:.2}° past the {} of {:.2}°", (.0.angle_rad - .0.limit_rad).abs().to_degrees(), .0.limit, .0.limit_rad.to_degrees())]
     OutOfLimits(LimitViolation),
