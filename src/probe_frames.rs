@@ -26,6 +26,11 @@ pub struct ProbeFrames {
     gpu: Option<GpuComposer>,
     /// Why the CPU reference composes (no GPU adapter), for the run's log.
     pub cpu_reason: Option<String>,
+    /// Projector masks (1 = lit) of the views that have one (a plan's directions
+    /// poses); other views show every pixel.
+    view_masks: Vec<(View, Vec<u8>)>,
+    /// The index into `view_masks` the GPU composer holds.
+    gpu_mask: Option<usize>,
 }
 
 impl ProbeFrames {
@@ -35,7 +40,21 @@ impl ProbeFrames {
             Ok(g) => (Some(g), None),
             Err(e) => (None, Some(e.to_string())),
         };
-        ProbeFrames { screen, setup, mips, env, object_point_board_m, board_pose, gpu, cpu_reason }
+        ProbeFrames { screen, setup, mips, env, object_point_board_m, board_pose, gpu, cpu_reason, view_masks: Vec::new(), gpu_mask: None }
+    }
+
+    /// Masks by view (`plan::directions::direction_masks`); each the projector's size.
+    pub fn set_view_masks(&mut self, masks: Vec<(View, Vec<u8>)>) -> Result<(), String> {
+        let n = (self.screen.width * self.screen.height) as usize;
+        if let Some((v, m)) = masks.iter().find(|(_, m)| m.len() != n) {
+            return Err(format!("the mask of the view at pan {:.3}°, tilt {:.3}° has {} pixels; the projector has {n}", v.pan_rad.to_degrees(), v.tilt_rad.to_degrees(), m.len()));
+        }
+        self.view_masks = masks;
+        if let Some(gpu) = &mut self.gpu {
+            gpu.set_mask(None).map_err(|e| e.to_string())?;
+        }
+        self.gpu_mask = None;
+        Ok(())
     }
 
     pub fn on_gpu(&self) -> bool {
@@ -54,9 +73,16 @@ impl PatternComposer for ProbeFrames {
         let world_from_board = (self.board_pose)(view);
         let pose = FramePose::new(&world_from_board, self.object_point_board_m, &self.env.probe_from_board());
         let levels = vec![Some(level); self.setup.regions.len()];
+        let mask = self.view_masks.iter().position(|(v, _)| *v == view);
         let rgb = match &mut self.gpu {
-            Some(gpu) => gpu.compose_rgb(&pose, &levels).map_err(|e| e.to_string())?,
-            None => compose_frame(&self.screen, &self.setup, &pose, &self.mips, None, &levels).map_err(|e| e.to_string())?.rgb,
+            Some(gpu) => {
+                if mask != self.gpu_mask {
+                    gpu.set_mask(mask.map(|i| &self.view_masks[i].1[..])).map_err(|e| e.to_string())?;
+                    self.gpu_mask = mask;
+                }
+                gpu.compose_rgb(&pose, &levels).map_err(|e| e.to_string())?
+            }
+            None => compose_frame(&self.screen, &self.setup, &pose, &self.mips, mask.map(|i| &self.view_masks[i].1[..]), &levels).map_err(|e| e.to_string())?.rgb,
         };
         Ok(rgb.iter().map(|k| f32::from(*k) / 255.0).collect())
     }
@@ -235,5 +261,52 @@ mod tests {
         assert!(e.contains("pan_tilt"), "{e}");
         let Err(e) = calibration_probe_frames(&truth, "nobody", &sky(None), centre) else { panic!("composed for a camera the set does not hold") };
         assert!(e.contains("nobody"), "{e}");
+    }
+
+    /// A plan's directions poses show their windows' masks: the planner's mask for each
+    /// planned view (the plan's views bit for bit), and a masked frame is the unmasked
+    /// one with the masked pixels dark.
+    #[test]
+    fn a_directions_pose_shows_its_window_s_mask() {
+        use crate::plan::{compile, directions::direction_masks, CompileOptions, SequenceSource, Segment};
+        let rig = vilcap_scene::LoadedRig::from_embedded(crate::embedded::SIM_RIG_NAME, crate::embedded::SIM_RIG, crate::embedded::SIM_CALIBRATION).unwrap();
+        let world = rig.world.as_ref().unwrap();
+        let text = include_str!("../sequences/directions.toml");
+        let seq = SequenceSource { text: text.into(), source: "directions.toml".into(), folder: None };
+        let plan = compile(&seq, &rig, &CompileOptions { dry_run: true, calibration_root: ".".into() }).unwrap();
+        let masks = direction_masks(&plan, &rig.rig, world).unwrap();
+        let views: Vec<View> = plan.segments.iter().flat_map(|s| match s { Segment::Fixed { poses } => poses.iter().map(|p| p.view).collect(), _ => vec![] }).collect();
+        assert_eq!(masks.iter().map(|(v, _)| *v).collect::<Vec<_>>(), views);
+        let (w, h) = (rig.rig.projector.width_px, rig.rig.projector.height_px);
+        let probe = plan.probe.clone().unwrap();
+        let mut plain = twin_probe_frames(&rig.rig, world, &probe).unwrap();
+        let mut masked = twin_probe_frames(&rig.rig, world, &probe).unwrap();
+        // One mask with a hole, so masking shows even where the window is whole.
+        let mut with_hole = masks.clone();
+        for (i, m) in with_hole[0].1.iter_mut().enumerate() {
+            if (i as u32 % w) < w / 2 {
+                *m = 0;
+            }
+        }
+        masked.set_view_masks(with_hole.clone()).unwrap();
+        let (view, mask) = &with_hole[0];
+        let a = plain.compose(0, *view, w, h).unwrap();
+        let b = masked.compose(0, *view, w, h).unwrap();
+        let (mut dark, mut same) = (0usize, 0usize);
+        for (i, m) in mask.iter().enumerate() {
+            let (pa, pb) = (&a[3 * i..3 * i + 3], &b[3 * i..3 * i + 3]);
+            if *m == 0 {
+                assert_eq!(pb, &[0.0; 3], "masked pixel {i}");
+                dark += usize::from(pa.iter().any(|v| *v > 0.0));
+            } else {
+                assert_eq!(pa, pb, "lit pixel {i}");
+                same += usize::from(pa.iter().any(|v| *v > 0.0));
+            }
+        }
+        assert!(dark > 1000 && same > 1000, "{dark} darkened, {same} kept");
+        // Another view has no mask: it composes as the plain compositor does.
+        let other = View { pan_rad: 0.123, tilt_rad: 0.0 };
+        assert_eq!(masked.compose(0, other, w, h).unwrap(), plain.compose(0, other, w, h).unwrap());
+        assert!(masked.set_view_masks(vec![(other, vec![1; 5])]).unwrap_err().contains("5 pixels"));
     }
 }

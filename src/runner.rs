@@ -139,6 +139,8 @@ struct DryRunSim<'a> {
     threads: usize,
     /// The plan's probe, when its patterns show one.
     probe: Option<&'a crate::plan::PlanProbe>,
+    /// The plan (its directions poses' masks).
+    plan: &'a Plan,
     /// The run whose committed poses stream into an SLF (twin runs of a session only).
     slf_run: Option<&'a RunDir>,
 }
@@ -166,7 +168,10 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
                 let world = dry.world.ok_or_else(|| {
                     RunError::Rig(format!("rig {}: the plan shows a light probe, which needs a screen calibration; this rig has neither one nor a [world] to take it from", rig.name))
                 })?;
-                let frames = crate::probe_frames::twin_probe_frames(rig, world, probe).map_err(|e| RunError::Rig(format!("rig {}: composing the probe: {e}", rig.name)))?;
+                let mut frames = crate::probe_frames::twin_probe_frames(rig, world, probe).map_err(|e| RunError::Rig(format!("rig {}: composing the probe: {e}", rig.name)))?;
+                // A directions pose shows its window's projector mask.
+                let masks = crate::plan::directions::direction_masks(dry.plan, rig, world).map_err(|e| RunError::Rig(format!("rig {}: the directions' masks: {e}", rig.name)))?;
+                frames.set_view_masks(masks).map_err(|e| RunError::Rig(format!("rig {}: the directions' masks: {e}", rig.name)))?;
                 match &frames.cpu_reason {
                     None => tracing::info!("probe frames composed by shaders/compose.wgsl"),
                     Some(why) => tracing::warn!("probe frames composed by the CPU reference of shaders/compose.wgsl (no GPU: {why})"),
@@ -251,7 +256,7 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
     // A capture composes its probe frames from the rig's calibration file, before
     // anything moves (a missing table stops it here, naming the file and the table).
     let capture_composer = capture_composer(&rig.rig, rig.folder.as_deref(), plan, dry_run)?;
-    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref(), slf_run: Some(&run) };
+    let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref(), plan, slf_run: Some(&run) };
     let mut devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
     devices.composer = devices.composer.or(capture_composer);
     tracing::info!("{}", if dry_run { format!("dry run on {}", simulator.describe()) } else { "capture on the rig's devices".to_string() });
@@ -335,6 +340,7 @@ fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64
         threads,
         // Making a rig safe shows no pattern; only a resumed run composes.
         probe: opts.and(plan_file.plan.probe.as_ref()),
+        plan: &plan_file.plan,
         // ... and only a resumed run goes on building its SLF.
         slf_run: opts.is_some().then_some(run),
     };

@@ -17,11 +17,12 @@ use std::cell::RefCell;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use vilcap_illumination::windows::{plan_views, projected_screen, CubeMap, PlanOptions, PlanRig};
-use vilcap_scene::{InputError, InputErrorKind, LoadedRig};
+use vilcap_scene::world::World;
+use vilcap_scene::{InputError, InputErrorKind, LoadedRig, RigFile};
 
 use super::fault::Faults;
 use super::poses::check_view;
-use super::types::View;
+use super::types::{Plan, View};
 
 /// Cube-map texels per face edge for the windows (about 2.8°): enough to tell an empty
 /// window and to share directions between camera positions.
@@ -59,6 +60,29 @@ pub struct DirectionOutcome {
 pub fn direction_board(azimuth_deg: f64, elevation_deg: f64) -> Vector3<f64> {
     let (a, e) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
     Vector3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin())
+}
+
+/// Each directions pose's projector mask (row-major, 1 = lit) with its view: the
+/// planner run again on the rig's world for the plan's directions (it is deterministic,
+/// so the views are the planned ones bit for bit). Empty for a plan without directions.
+pub fn direction_masks(plan: &Plan, rig: &RigFile, world: &World) -> Result<Vec<(View, Vec<u8>)>, String> {
+    let asked: Vec<Vector3<f64>> = plan.directions.iter().filter(|d| !d.shots.is_empty()).map(|d| direction_board(d.azimuth_deg, d.elevation_deg)).collect();
+    if asked.is_empty() {
+        return Ok(Vec::new());
+    }
+    let plan_rig = PlanRig::from_world(rig, world).map_err(|e| e.to_string())?;
+    let screen = projected_screen(rig, world).map_err(|e| e.to_string())?;
+    let map = CubeMap::new(FACE_TEXELS).map_err(|e| e.to_string())?;
+    let plans = plan_views(&plan_rig, &map, &asked, &screen, None, &PlanOptions::default()).map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for (planned, outcome) in plans.iter().zip(plan.directions.iter().filter(|d| !d.shots.is_empty())) {
+        for shot in planned.shots.iter().filter(|s| outcome.shots.iter().any(|o| o.camera == s.camera_name)) {
+            let (w, h) = (shot.mask.width_px(), shot.mask.height_px());
+            let mask = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| u8::from(shot.mask.is_lit(x, y))).collect();
+            out.push((View { pan_rad: shot.pose.pan_rad, tilt_rad: shot.pose.tilt_rad }, mask));
+        }
+    }
+    Ok(out)
 }
 
 /// The poses of a `directions` segment, in the order asked (a direction's camera

@@ -105,6 +105,35 @@ impl Assignment {
         self.window_count
     }
 
+    /// The directions window `window`'s projector mask lights: its own, and each
+    /// texel no window owns that lies at the outline of owned ones, given to the window
+    /// that owns most of its four neighbours (ties to the lower index). Texels are
+    /// owned by their centres, so without this a pixel near a window's outline whose
+    /// texel's centre misses the screen would be dark in every window; with it no
+    /// direction is lit by two windows either. A bright source's texels stay as
+    /// assigned (it is kept whole in one window).
+    pub fn mask_directions_for(&self, map: &CubeMap, window: usize) -> DirectionSet {
+        let mut set = self.directions_for(window);
+        let bright: std::collections::HashSet<usize> = self.bright_sources.iter().flat_map(|b| b.texels.iter().copied()).collect();
+        for (t, &o) in self.owner.iter().enumerate() {
+            if o != NONE || bright.contains(&t) {
+                continue;
+            }
+            let mut votes = vec![0u8; self.window_count];
+            for n in map.neighbours(t) {
+                if let Some(w) = self.owner(n) {
+                    votes[w] += 1;
+                }
+            }
+            // The first window with the most votes (max_by_key keeps the last).
+            let best = votes.iter().enumerate().rev().max_by_key(|(_, v)| **v).filter(|(_, v)| **v > 0).map(|(w, _)| w);
+            if best == Some(window) {
+                set.insert(t);
+            }
+        }
+        set
+    }
+
     /// The directions window `window` must light.
     pub fn directions_for(&self, window: usize) -> DirectionSet {
         let mut set = DirectionSet::empty_of(self.owner.len());

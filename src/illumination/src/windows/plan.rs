@@ -70,7 +70,9 @@ pub struct Shot {
     pub pose: ViewPose,
     /// Its whole window at `o`, before assignment.
     pub window_sr: f64,
-    /// The directions it must light.
+    /// The directions it must light (owned at texel centres; its mask also lights the
+    /// unowned texels at their outline it owns most neighbours of, `Assignment::
+    /// mask_directions_for`).
     pub directions: DirectionSet,
     pub directions_sr: f64,
     pub mask: ProjectorMask,
@@ -198,7 +200,7 @@ fn plan_view(
             refused.push(refuse(camera, Refusal::NothingToLight));
             continue;
         }
-        let mask = projector_mask(map, &directions, screen, &pose.world_from_board, &rig.scene.reference_point_board_m);
+        let mask = projector_mask(map, &assignment.mask_directions_for(map, k), screen, &pose.world_from_board, &rig.scene.reference_point_board_m);
         shots.push(Shot {
             camera,
             camera_name: rig.cameras[camera].name.clone(),

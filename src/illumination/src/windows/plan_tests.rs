@@ -200,3 +200,45 @@ fn a_calibrated_screen_gives_the_same_window_and_mask_as_the_known_one() {
     let o = Point3::origin();
     assert_eq!(projector_mask(&map, &from_planes.lit, &geometry, &pose, &o), projector_mask(&map, &from_planes.lit, &known, &pose, &o));
 }
+
+/// One camera position takes the whole window: its mask must light every projector pixel
+/// the object's reference point sees lit screen through, to the window's outline, not
+/// only those whose cube-map texel has its centre on the screen (which leaves a dark
+/// band a texel wide along the outline).
+#[test]
+fn one_window_s_mask_lights_its_whole_window_to_the_outline() {
+    use super::mask::projector_mask;
+    use super::window::lit_point_along;
+    let (rig_file, world) = twin_rig();
+    let rig = PlanRig::from_world(&rig_file, &world).unwrap();
+    let screen = projected_screen(&rig_file, &world).unwrap();
+    let map = CubeMap::new(32).unwrap();
+    let lenient = PlanOptions { max_tag_angle_rad: 85f64.to_radians(), ..PlanOptions::default() };
+    let plan = &plan_views(&rig, &map, &[view(90.0, 5.0)], &screen, None, &lenient).unwrap()[0];
+    let shot = &plan.shots[0];
+    let t = shot.pose.world_from_board;
+    let o_t = t * rig.scene.reference_point_board_m;
+    let boxes = rig.scene.occluders.in_rig_frame(&t);
+    let centres_only = projector_mask(&map, &shot.directions, &screen, &t, &rig.scene.reference_point_board_m);
+    let (w, h) = screen.size_px();
+    let (mut seen, mut lit, mut lit_by_centres, mut lit_outside) = (0usize, 0usize, 0usize, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            let Some(s) = screen.screen_point_m(x, y) else { continue };
+            let d = (s - o_t).normalize();
+            let in_window = lit_point_along(&rig.scene.screen, &boxes, &o_t, &d).is_some_and(|p| (p - s).norm() < 1e-6);
+            match (in_window, shot.mask.is_lit(x, y)) {
+                (true, true) => lit += 1,
+                (false, true) => lit_outside += 1,
+                _ => {}
+            }
+            seen += usize::from(in_window);
+            lit_by_centres += usize::from(in_window && centres_only.is_lit(x, y));
+        }
+    }
+    assert!(seen > 10_000, "{seen}");
+    assert!(lit as f64 >= 0.998 * seen as f64, "the mask lights {lit} of the window's {seen} pixels");
+    assert!((lit_by_centres as f64) < 0.99 * seen as f64, "texel centres alone light {lit_by_centres} of {seen}: the outline band this test is about is not there");
+    // What it lights past the window: outline texels' pixels behind a body, a sliver.
+    assert!((lit_outside as f64) < 0.01 * seen as f64, "{lit_outside} lit pixels outside the window");
+}

@@ -40,6 +40,12 @@ pub fn polygon_irradiance(x: [f64; 3], n: [f64; 3], vertices: &[[f64; 3]], l: f6
     0.5 * l * sum.abs()
 }
 
+/// A panel's four corners in `W`.
+pub(super) fn panel_corners(panel: &crate::rig::world::ScreenPanel) -> Vec<[f64; 3]> {
+    let (hw, hh) = (0.5 * panel.width_m, 0.5 * panel.height_m);
+    [[-hw, -hh], [hw, -hh], [hw, hh], [-hw, hh]].iter().map(|q| point(&panel.world_from_panel, [q[0], q[1], 0.0])).collect()
+}
+
 pub(super) fn plate(half_m: f64) -> Mesh {
     let h = half_m;
     Mesh {
@@ -60,9 +66,7 @@ pub fn form_factor_check() -> Result<FormFactorCheck, RigError> {
     let world_from_board = pose(25f64.to_radians(), 15f64.to_radians(), [0.0, 0.0, 0.0]);
     let screen = rig.intended_radiance(vec![[1.0; 3]; rig.footprints().pixels.len()])?;
     let image = rig.render(0, &world_from_board, &screen, &RigRenderOptions::default())?;
-    let panel = &rig.world().screen.panels[0];
-    let (hw, hh) = (0.5 * panel.width_m, 0.5 * panel.height_m);
-    let corners: Vec<[f64; 3]> = [[-hw, -hh], [hw, -hh], [hw, hh], [-hw, hh]].iter().map(|q| point(&panel.world_from_panel, [q[0], q[1], 0.0])).collect();
+    let corners = panel_corners(&rig.world().screen.panels[0]);
     let n = vector(&world_from_board, [0.0, 1.0, 0.0]);
     let p0 = point(&world_from_board, [0.0; 3]);
     let cam = &rig.world().cameras[0].pinhole;

@@ -8,7 +8,7 @@
 //! share and the quadrature over an open hemisphere; the quadrature's error at the
 //! edge of something blocking the room is not in it.)
 
-use super::form_factor::{plate, polygon_irradiance};
+use super::form_factor::{panel_corners, plate, polygon_irradiance};
 use super::pose;
 use crate::rig::error::RigError;
 use crate::rig::prepared::PreparedRig;
@@ -55,9 +55,7 @@ pub fn room_check(options: &RigRenderOptions) -> Result<RoomCheck, RigError> {
     let series: f64 = (0..PATH_DEPTH - 1).map(|k| ROOM.reflectance_rel.powi(k as i32)).sum();
     let room_radiance = ROOM.reflectance_rel * area_m2 / ROOM.area_m2 * series;
 
-    let panel = &lit.world().screen.panels[0];
-    let (hw, hh) = (0.5 * panel.width_m, 0.5 * panel.height_m);
-    let corners: Vec<[f64; 3]> = [[-hw, -hh], [hw, -hh], [hw, hh], [-hw, hh]].iter().map(|q| point(&panel.world_from_panel, [q[0], q[1], 0.0])).collect();
+    let corners = panel_corners(&lit.world().screen.panels[0]);
     let n = vector(&world_from_board, [0.0, 1.0, 0.0]);
     let p0 = point(&world_from_board, [0.0; 3]);
     let cam = &lit.world().cameras[0].pinhole;
