@@ -6,6 +6,7 @@ mod calibrate;
 mod control;
 mod crash;
 mod errors;
+mod plan;
 mod real_rig;
 mod render;
 mod report;
