@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Point3};
-use vilcap_illumination::compose::{compose_frame, ComposeSetup, FramePose, ProbeMips, ScreenPixels};
+use vilcap_illumination::compose::{compose_frame, level_light, ComposeSetup, FramePose, LevelLight, LightSamples, ProbeMips, RegionGrid, ScreenLight, ScreenPixels};
 use vilcap_projector::compose::GpuComposer;
 use vilcap_projector::{AdapterChoice, HeadlessConfig};
 use vilcap_scene::probe::EnvRotation;
@@ -31,16 +31,30 @@ pub struct ProbeFrames {
     view_masks: Vec<(View, Vec<u8>)>,
     /// The index into `view_masks` the GPU composer holds.
     gpu_mask: Option<usize>,
+    /// The screen's light in camera RGB, for predicting what each level lights.
+    light: ScreenLight,
 }
 
+/// Reference normals in the board frame the level light is predicted on: the board's
+/// up and four tilted 45° from it (an object's faces that a camera above sees).
+const REFERENCE_NORMALS_BOARD: [[f64; 3]; 5] = [
+    [0.0, 0.0, 1.0],
+    [std::f64::consts::FRAC_1_SQRT_2, 0.0, std::f64::consts::FRAC_1_SQRT_2],
+    [-std::f64::consts::FRAC_1_SQRT_2, 0.0, std::f64::consts::FRAC_1_SQRT_2],
+    [0.0, std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
+    [0.0, -std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
+];
+/// Every 4th projector pixel a side stands for its 4 × 4 in the prediction.
+const LIGHT_STRIDE_PX: u32 = 4;
+
 impl ProbeFrames {
-    pub fn new(screen: ScreenPixels, setup: ComposeSetup, mips: ProbeMips, env: EnvRotation, object_point_board_m: Point3<f64>, board_pose: BoardPose) -> ProbeFrames {
+    pub fn new(screen: ScreenPixels, setup: ComposeSetup, light: ScreenLight, mips: ProbeMips, env: EnvRotation, object_point_board_m: Point3<f64>, board_pose: BoardPose) -> ProbeFrames {
         let config = HeadlessConfig::new("compose", screen.width, screen.height).with_adapter(AdapterChoice::Default);
         let (gpu, cpu_reason) = match GpuComposer::open(&config, &screen, &setup).and_then(|mut g| g.set_probe(&mips).map(|_| g)) {
             Ok(g) => (Some(g), None),
             Err(e) => (None, Some(e.to_string())),
         };
-        ProbeFrames { screen, setup, mips, env, object_point_board_m, board_pose, gpu, cpu_reason, view_masks: Vec::new(), gpu_mask: None }
+        ProbeFrames { screen, setup, mips, env, object_point_board_m, board_pose, gpu, cpu_reason, view_masks: Vec::new(), gpu_mask: None, light }
     }
 
     /// Masks by view (`plan::directions::direction_masks`); each the projector's size.
@@ -62,17 +76,23 @@ impl ProbeFrames {
     }
 }
 
-impl PatternComposer for ProbeFrames {
-    fn compose(&mut self, level: i32, view: View, width: u32, height: u32) -> Result<Arc<[f32]>, String> {
+impl ProbeFrames {
+    fn frame_pose(&self, view: View) -> FramePose {
+        let world_from_board = (self.board_pose)(view);
+        FramePose::new(&world_from_board, self.object_point_board_m, &self.env.probe_from_board())
+    }
+
+    fn compose_levels(&mut self, levels: &[Option<i32>], view: View, width: u32, height: u32) -> Result<Arc<[f32]>, String> {
         if (width, height) != (self.screen.width, self.screen.height) {
             return Err(format!("the projector is {width} × {height}; the screen calibration is {} × {}", self.screen.width, self.screen.height));
         }
-        if self.setup.range.index_of(level).is_none() {
+        if levels.len() != self.setup.regions.len() {
+            return Err(format!("{} region levels for {} regions", levels.len(), self.setup.regions.len()));
+        }
+        if let Some(level) = levels.iter().flatten().find(|l| self.setup.range.index_of(**l).is_none()) {
             return Err(format!("probe level {level} is outside the levels {} ..= {}", self.setup.range.min, self.setup.range.max));
         }
-        let world_from_board = (self.board_pose)(view);
-        let pose = FramePose::new(&world_from_board, self.object_point_board_m, &self.env.probe_from_board());
-        let levels = vec![Some(level); self.setup.regions.len()];
+        let pose = self.frame_pose(view);
         let mask = self.view_masks.iter().position(|(v, _)| *v == view);
         let rgb = match &mut self.gpu {
             Some(gpu) => {
@@ -80,11 +100,40 @@ impl PatternComposer for ProbeFrames {
                     gpu.set_mask(mask.map(|i| &self.view_masks[i].1[..])).map_err(|e| e.to_string())?;
                     self.gpu_mask = mask;
                 }
-                gpu.compose_rgb(&pose, &levels).map_err(|e| e.to_string())?
+                gpu.compose_rgb(&pose, levels).map_err(|e| e.to_string())?
             }
-            None => compose_frame(&self.screen, &self.setup, &pose, &self.mips, mask.map(|i| &self.view_masks[i].1[..]), &levels).map_err(|e| e.to_string())?.rgb,
+            None => compose_frame(&self.screen, &self.setup, &pose, &self.mips, mask.map(|i| &self.view_masks[i].1[..]), levels).map_err(|e| e.to_string())?.rgb,
         };
         Ok(rgb.iter().map(|k| f32::from(*k) / 255.0).collect())
+    }
+}
+
+impl PatternComposer for ProbeFrames {
+    fn compose(&mut self, level: i32, view: View, width: u32, height: u32) -> Result<Arc<[f32]>, String> {
+        let levels = vec![Some(level); self.setup.regions.len()];
+        self.compose_levels(&levels, view, width, height)
+    }
+
+    fn compose_regions(&mut self, levels: &[Option<i32>], view: View, width: u32, height: u32) -> Result<Arc<[f32]>, String> {
+        self.compose_levels(levels, view, width, height)
+    }
+
+    fn region_count(&self) -> usize {
+        self.setup.regions.len()
+    }
+
+    fn level_light(&mut self, view: View) -> Result<LevelLight, String> {
+        let world_from_board = (self.board_pose)(view);
+        let normals: Vec<[f64; 3]> = REFERENCE_NORMALS_BOARD
+            .iter()
+            .map(|n| {
+                let w = world_from_board.rotation * nalgebra::Vector3::from(*n);
+                [w.x, w.y, w.z]
+            })
+            .collect();
+        let pose = self.frame_pose(view);
+        let mask = self.view_masks.iter().find(|(v, _)| *v == view).map(|(_, m)| &m[..]);
+        level_light(&self.screen, &self.setup, &pose, &self.mips, mask, &self.light, LightSamples { normals_world: &normals, stride_px: LIGHT_STRIDE_PX }).map_err(|e| e.to_string())
     }
 }
 
@@ -114,16 +163,35 @@ pub fn plan_probe_mips(probe: &crate::plan::PlanProbe) -> Result<ProbeMips, Stri
 /// `S` (calibrated, or the white scale the tables imply), and the pan/tilt kinematics
 /// for the board's pose at each view. A capture composes from the rig's calibration
 /// file; a twin dry run from the twin's true calibration, through this same function.
-/// One region: every pixel at the same scale.
-pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet, camera: &str, probe: &crate::plan::PlanProbe, object_point_board_m: Point3<f64>) -> Result<ProbeFrames, String> {
-    use vilcap_illumination::compose::{white_region_scales, RegionGrid};
+/// Composed over `regions` (one, or a multiplexed plan's grid), every region at the
+/// one scale of the whole screen, so `H`'s coefficients are `10^L` in every region.
+pub fn calibration_probe_frames(
+    set: &vilcap_scene::calibration::CalibrationSet,
+    camera: &str,
+    probe: &crate::plan::PlanProbe,
+    object_point_board_m: Point3<f64>,
+    regions: RegionGrid,
+) -> Result<ProbeFrames, String> {
+    use vilcap_illumination::compose::white_region_scales;
     use vilcap_illumination::levels::LevelRange;
+    use vilcap_scene::calibration::Channel;
     let ComposeTables { screen, response, mixing, colour, kinematics, region_scales } = compose_tables(set, camera).map_err(|e| e.to_string())?;
     let kinematics = kinematics.clone();
-    let pixels = ScreenPixels::from_calibration(screen, set.screen_flat_field.as_ref(), RegionGrid { columns: 1, rows: 1 }).map_err(|e| e.to_string())?;
-    let scales = match region_scales {
-        Some(s) => s.to_vec(),
-        None => white_region_scales(&pixels, mixing, response, colour).map_err(|e| e.to_string())?,
+    let whole = ScreenPixels::from_calibration(screen, set.screen_flat_field.as_ref(), RegionGrid { columns: 1, rows: 1 }).map_err(|e| e.to_string())?;
+    let scale = match region_scales {
+        Some(s) => s[0],
+        None => white_region_scales(&whole, mixing, response, colour).map_err(|e| e.to_string())?[0],
+    };
+    let pixels = if regions.count() == 1 { whole } else { ScreenPixels::from_calibration(screen, set.screen_flat_field.as_ref(), regions).map_err(|e| e.to_string())? };
+    let scales = vec![scale; regions.count()];
+    let span = [Channel::Red, Channel::Green, Channel::Blue].map(|c| {
+        let t = response.table(c);
+        (t[t.len() - 1] - t[0], t[0])
+    });
+    let m = &mixing.camera_from_projector;
+    let light = ScreenLight {
+        camera_from_showable: [0, 1, 2].map(|r| [0, 1, 2].map(|c| m[r][c] * span[c].0)),
+        black_rgb: [0, 1, 2].map(|r| (0..3).map(|c| m[r][c] * span[c].1).sum()),
     };
     let range = LevelRange::new(probe.level_min, probe.level_max).map_err(|e| e.to_string())?;
     let setup = ComposeSetup::new(mixing, response, colour, &scales, range).map_err(|e| e.to_string())?;
@@ -131,7 +199,7 @@ pub fn calibration_probe_frames(set: &vilcap_scene::calibration::CalibrationSet,
     let env = EnvRotation::from_yaw_pitch_roll_deg(yaw, pitch, roll).map_err(|e| e.to_string())?;
     let mips = plan_probe_mips(probe)?;
     let board_pose: BoardPose = Box::new(move |v: View| kinematics.world_from_board(v.pan_rad, v.tilt_rad));
-    Ok(ProbeFrames::new(pixels, setup, mips, env, object_point_board_m, board_pose))
+    Ok(ProbeFrames::new(pixels, setup, light, mips, env, object_point_board_m, board_pose))
 }
 
 /// What composing probe frames for one camera takes from a calibration set.
@@ -179,8 +247,14 @@ pub fn twin_true_calibration(rig: &vilcap_scene::RigFile, world: &vilcap_scene::
     let rig_world = crate::twin_world::rig_world(rig, &calibration_world, 1).map_err(|e| e.to_string())?;
     let object_point_board_m = Point3::from(rig_world.object.as_ref().map_or([0.0; 3], |o| o.reference_point_board_m));
     let prepared = PreparedRig::new(rig_world).map_err(|e| e.to_string())?;
+    // The twin cameras' counts per unit of the rig's relative radiance (twin
+    // devices/camera.rs): so the truth's mixing, black and scales are in camera counts/s
+    // as a measured calibration's are (composed drives do not depend on it; predicted
+    // rates do).
+    let physics = rig.simulation.clone().unwrap_or_else(vilcap_sim::default_physics);
+    let counts_per_sec_per_radiance_rel = physics.white_signal_electrons_per_sec / physics.electrons_per_count;
     let mut truth = prepared
-        .true_calibration(&TruthOptions { rig_name: rig.name.clone(), counts_per_sec_per_radiance_rel: 1.0, ..Default::default() })
+        .true_calibration(&TruthOptions { rig_name: rig.name.clone(), counts_per_sec_per_radiance_rel, ..Default::default() })
         .map_err(|e| e.to_string())?;
     truth.pan_tilt = Some(world.spec.pan_tilt.kinematics());
     Ok((truth, object_point_board_m))
@@ -189,11 +263,16 @@ pub fn twin_true_calibration(rig: &vilcap_scene::RigFile, world: &vilcap_scene::
 /// A twin dry run's compositor: the twin's true calibration (`twin_true_calibration`)
 /// for its first camera, composed for the world's object centre unless the probe names
 /// a point.
-pub fn twin_probe_frames(rig: &vilcap_scene::RigFile, world: &vilcap_scene::world::World, probe: &crate::plan::PlanProbe) -> Result<ProbeFrames, String> {
+pub fn twin_probe_frames(rig: &vilcap_scene::RigFile, world: &vilcap_scene::world::World, probe: &crate::plan::PlanProbe, regions: RegionGrid) -> Result<ProbeFrames, String> {
     let (truth, object_centre) = twin_true_calibration(rig, world)?;
     let camera = truth.cameras.first().map(|c| c.name.clone()).ok_or("the twin's truth has no camera")?;
     let object_point = probe.object_point_board_m.map_or(object_centre, Point3::from);
-    calibration_probe_frames(&truth, &camera, probe, object_point)
+    calibration_probe_frames(&truth, &camera, probe, object_point, regions)
+}
+
+/// The region grid a plan composes over: its `[multiplex]` grid, or one region.
+pub fn plan_regions(plan: &crate::plan::Plan) -> RegionGrid {
+    plan.multiplex.as_ref().map_or(RegionGrid { columns: 1, rows: 1 }, |m| RegionGrid { columns: m.columns, rows: m.rows })
 }
 
 /// A capture's compositor: the calibration file `rig` names, in the folder the rig was
@@ -210,7 +289,7 @@ pub fn capture_probe_frames(rig: &vilcap_scene::RigFile, rig_folder: Option<&std
     set.check_matches_rig(rig).map_err(|f| format!("{}: {f}", path.display()))?;
     let camera = plan.template.cameras.first().ok_or("the plan has no camera")?;
     let object_point = probe.object_point_board_m.map_or(Point3::origin(), Point3::from);
-    calibration_probe_frames(&set, camera, probe, object_point).map_err(|e| format!("composing the probe: {e}"))
+    calibration_probe_frames(&set, camera, probe, object_point, plan_regions(plan)).map_err(|e| format!("composing the probe: {e}"))
 }
 
 #[cfg(test)]
@@ -219,6 +298,8 @@ mod tests {
     use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
     use crate::plan::PlanProbe;
     use vilcap_scene::calibration::CalibrationSet;
+
+    const ONE: RegionGrid = RegionGrid { columns: 1, rows: 1 };
 
     fn sky(object_point_board_m: Option<[f64; 3]>) -> PlanProbe {
         PlanProbe { source: "sky".into(), rotation_deg: [10.0, 0.0, 0.0], scale: 1.0, level_min: -1, level_max: 1, latlong_width_px: 64, object_point_board_m }
@@ -231,13 +312,13 @@ mod tests {
         let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
         let world = rig.world.as_ref().unwrap();
         let probe = sky(None);
-        let mut twin = twin_probe_frames(&rig.rig, world, &probe).unwrap();
+        let mut twin = twin_probe_frames(&rig.rig, world, &probe, ONE).unwrap();
         let (truth, centre) = twin_true_calibration(&rig.rig, world).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let saved = truth.save(dir.path(), "calibration").unwrap();
         let loaded = CalibrationSet::load(&saved.toml_path).unwrap();
         let camera = loaded.cameras[0].name.clone();
-        let mut from_file = calibration_probe_frames(&loaded, &camera, &probe, centre).unwrap();
+        let mut from_file = calibration_probe_frames(&loaded, &camera, &probe, centre, ONE).unwrap();
         let view = View { pan_rad: 0.4, tilt_rad: 0.1 };
         let (w, h) = (rig.rig.projector.width_px, rig.rig.projector.height_px);
         for level in [-1, 0] {
@@ -247,8 +328,35 @@ mod tests {
             assert_eq!(a, b, "level {level}");
         }
         // The probe's object point is used: another point composes another frame.
-        let mut moved = calibration_probe_frames(&loaded, &camera, &sky(Some([0.0, 0.0, 0.3])), Point3::new(0.0, 0.0, 0.3)).unwrap();
+        let mut moved = calibration_probe_frames(&loaded, &camera, &sky(Some([0.0, 0.0, 0.3])), Point3::new(0.0, 0.0, 0.3), ONE).unwrap();
         assert_ne!(moved.compose(0, view, w, h).unwrap(), twin.compose(0, view, w, h).unwrap());
+    }
+
+    /// A region grid composes what one region does when every region shows the level,
+    /// and a frame with regions dark shows exactly the others' pixels.
+    #[test]
+    fn a_region_grid_composes_the_one_regions_frames_region_by_region() {
+        let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
+        let world = rig.world.as_ref().unwrap();
+        let probe = sky(None);
+        let mut one = twin_probe_frames(&rig.rig, world, &probe, ONE).unwrap();
+        let mut grid = twin_probe_frames(&rig.rig, world, &probe, RegionGrid { columns: 2, rows: 2 }).unwrap();
+        assert_eq!(grid.region_count(), 4);
+        let (w, h) = (rig.rig.projector.width_px, rig.rig.projector.height_px);
+        let view = View { pan_rad: 0.0, tilt_rad: 0.3 };
+        for level in -1..=1 {
+            let a = one.compose(level, view, w, h).unwrap();
+            assert_eq!(grid.compose(level, view, w, h).unwrap(), a, "level {level}");
+            let half = grid.compose_regions(&[Some(level), None, None, Some(level)], view, w, h).unwrap();
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y * w + x) as usize;
+                    let lit = (x < w / 2) == (y < h / 2);
+                    let want = if lit { &a[3 * i..3 * i + 3] } else { &[0.0; 3][..] };
+                    assert_eq!(&half[3 * i..3 * i + 3], want, "level {level} pixel ({x}, {y})");
+                }
+            }
+        }
     }
 
     #[test]
@@ -257,9 +365,9 @@ mod tests {
         let (mut truth, centre) = twin_true_calibration(&rig.rig, rig.world.as_ref().unwrap()).unwrap();
         truth.pan_tilt = None;
         let camera = truth.cameras[0].name.clone();
-        let Err(e) = calibration_probe_frames(&truth, &camera, &sky(None), centre) else { panic!("composed without kinematics") };
+        let Err(e) = calibration_probe_frames(&truth, &camera, &sky(None), centre, ONE) else { panic!("composed without kinematics") };
         assert!(e.contains("pan_tilt"), "{e}");
-        let Err(e) = calibration_probe_frames(&truth, "nobody", &sky(None), centre) else { panic!("composed for a camera the set does not hold") };
+        let Err(e) = calibration_probe_frames(&truth, "nobody", &sky(None), centre, ONE) else { panic!("composed for a camera the set does not hold") };
         assert!(e.contains("nobody"), "{e}");
     }
 
@@ -279,8 +387,8 @@ mod tests {
         assert_eq!(masks.iter().map(|(v, _)| *v).collect::<Vec<_>>(), views);
         let (w, h) = (rig.rig.projector.width_px, rig.rig.projector.height_px);
         let probe = plan.probe.clone().unwrap();
-        let mut plain = twin_probe_frames(&rig.rig, world, &probe).unwrap();
-        let mut masked = twin_probe_frames(&rig.rig, world, &probe).unwrap();
+        let mut plain = twin_probe_frames(&rig.rig, world, &probe, ONE).unwrap();
+        let mut masked = twin_probe_frames(&rig.rig, world, &probe, ONE).unwrap();
         // One mask with a hole, so masking shows even where the window is whole.
         let mut with_hole = masks.clone();
         for (i, m) in with_hole[0].1.iter_mut().enumerate() {

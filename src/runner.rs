@@ -168,7 +168,7 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
                 let world = dry.world.ok_or_else(|| {
                     RunError::Rig(format!("rig {}: the plan shows a light probe, which needs a screen calibration; this rig has neither one nor a [world] to take it from", rig.name))
                 })?;
-                let mut frames = crate::probe_frames::twin_probe_frames(rig, world, probe).map_err(|e| RunError::Rig(format!("rig {}: composing the probe: {e}", rig.name)))?;
+                let mut frames = crate::probe_frames::twin_probe_frames(rig, world, probe, crate::probe_frames::plan_regions(dry.plan)).map_err(|e| RunError::Rig(format!("rig {}: composing the probe: {e}", rig.name)))?;
                 // A directions pose shows its window's projector mask.
                 let masks = crate::plan::directions::direction_masks(dry.plan, rig, world).map_err(|e| RunError::Rig(format!("rig {}: the directions' masks: {e}", rig.name)))?;
                 frames.set_view_masks(masks).map_err(|e| RunError::Rig(format!("rig {}: the directions' masks: {e}", rig.name)))?;

@@ -31,6 +31,8 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
     let mut latencies = Vec::new();
     // Planned frames of probe levels that had nothing to show at their pose.
     let mut not_captured = 0usize;
+    // A multiplexed run's designs: (pose, camera, the design's record).
+    let mut designs = Vec::new();
     for doc in docs {
         match doc {
             Document::Start(s) => planned = (s.planned_poses, s.planned_steps, s.planned_frames),
@@ -49,8 +51,11 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
                         row.frames += 1;
                         row.saturated += saturated_pixels;
                     }
-                    EventData::PoseResult { mean_value, lamp_factor, skipped_patterns, .. } => {
+                    EventData::PoseResult { camera, mean_value, lamp_factor, skipped_patterns, multiplex, .. } => {
                         not_captured += skipped_patterns.len();
+                        if let Some(d) = multiplex {
+                            designs.push((e.pose_index, camera.clone(), d.clone()));
+                        }
                         row.mean_value = *mean_value;
                         row.lamp_factor = *lamp_factor;
                         row.clock_end_secs = e.timestamps.clock.secs_f64();
@@ -103,6 +108,14 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode> {
             "{:>5} {:>7} {:>10} {:>12.3} {:>12.3} {:>14.1} {:>8}",
             r.index, r.frames, r.saturated, r.clock_end_secs, r.planned_end_secs, r.mean_value, lamp
         );
+    }
+    if !designs.is_empty() {
+        println!("multiplexing designs (predicted var(H) at the reference point, (e/s)²):");
+        for (pose, camera, d) in &designs {
+            let how = if d.chosen { "chosen" } else { "named by the plan" };
+            let runner_up = d.ranking.get(1).and_then(|(name, v)| v.map(|v| format!("; next {name} at {v:.4e}"))).unwrap_or_default();
+            println!("  pose {pose:>4} {camera}: {} ({how}), {:.4e}{runner_up}", d.kind, d.predicted_var_h_e2_per_s2);
+        }
     }
     println!("events and errors:");
     for p in &problems {

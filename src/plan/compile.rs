@@ -25,8 +25,12 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
     let file = parse_sequence(&seq.text, &seq.source)?;
     check_top(&file, rig, faults)?;
     let cameras = check_cameras(&file, rig, faults)?;
-    let patterns = check_patterns(&file, seq.folder.as_deref(), &cameras, rig, faults)?;
-    let probe = super::probe::check_probe(&file, seq.folder.as_deref(), &patterns, faults)?;
+    let multiplex = super::multiplex::check_multiplex(&file, &cameras, rig, faults)?;
+    let (multiplex, patterns) = match multiplex {
+        Some((m, slots)) => (Some(m), slots),
+        None => (None, check_patterns(&file, seq.folder.as_deref(), &cameras, rig, faults)?),
+    };
+    let probe = super::probe::check_probe(&file, seq.folder.as_deref(), &patterns, multiplex.is_some(), faults)?;
     if file.segments.is_empty() {
         return Err(faults.whole(InputErrorKind::EmptyPlan, "no [[segments]]: the plan has no poses").field("segments"));
     }
@@ -83,6 +87,7 @@ pub fn compile(seq: &SequenceSource, rig: &LoadedRig, opts: &CompileOptions) -> 
         segments: timeline.segments,
         totals,
         probe,
+        multiplex,
         directions,
     })
 }

@@ -5,6 +5,7 @@ pub mod directions;
 pub mod disk;
 mod fault;
 mod locate;
+pub mod multiplex;
 mod parse;
 mod poses;
 pub mod probe;
@@ -23,6 +24,8 @@ mod compile_tests;
 mod error_tests;
 #[cfg(test)]
 mod probe_tests;
+#[cfg(test)]
+mod multiplex_tests;
 #[cfg(test)]
 mod test_fixture;
 

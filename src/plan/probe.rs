@@ -19,7 +19,9 @@ fn fault(faults: Faults, kind: InputErrorKind, key: &str, reason: String) -> Inp
     faults.whole(kind, reason).field(format!("probe.{key}"))
 }
 
-pub fn check_probe(file: &SequenceFile, folder: Option<&Path>, patterns: &[Pattern], faults: Faults) -> Result<Option<PlanProbe>, InputError> {
+/// `multiplexed`: the frames are `[multiplex]`'s slots, whose content and weights each
+/// pose's design decides (its weights cancel the black by construction).
+pub fn check_probe(file: &SequenceFile, folder: Option<&Path>, patterns: &[Pattern], multiplexed: bool, faults: Faults) -> Result<Option<PlanProbe>, InputError> {
     use InputErrorKind::*;
     let Some(probe) = &file.probe else { return Ok(None) };
     let [lo, hi] = probe.levels;
@@ -53,6 +55,9 @@ pub fn check_probe(file: &SequenceFile, folder: Option<&Path>, patterns: &[Patte
         }
         path.canonicalize().unwrap_or(path).display().to_string()
     };
+    if multiplexed {
+        return Ok(Some(PlanProbe { source, rotation_deg, scale, level_min: lo, level_max: hi, latlong_width_px, object_point_board_m: probe.object_point_board_m }));
+    }
     if !patterns.iter().any(|p| p.probe_level.is_some()) {
         return Err(fault(faults, Contradiction, "source", "a [probe] but no pattern with `probe_level`: the probe is never shown".into()));
     }

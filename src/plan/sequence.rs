@@ -40,6 +40,32 @@ pub struct SequenceFile {
     /// The light probe the `probe_level` patterns show.
     #[serde(default)]
     pub probe: Option<ProbeEntry>,
+    #[serde(default)]
+    pub multiplex: Option<MultiplexEntry>,
+}
+
+/// `[multiplex]`: the probe's frames multiplexed over a grid of projector regions, the
+/// design chosen per pose (or named).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MultiplexEntry {
+    /// `[columns, rows]` of the region grid on the projector image.
+    pub regions: [u32; 2],
+    /// Frames per pose and camera, black frames included.
+    pub frames: usize,
+    #[serde(default)]
+    pub min_black_frames: Option<usize>,
+    /// The longest exposure; a frame predicted to saturate is given a shorter one.
+    pub exposure_secs: f64,
+    #[serde(default)]
+    pub gain_db: f64,
+    /// `chosen` (default), or one design: `all-regions`, `seed-s-matrix`,
+    /// `one-at-a-time`, `unsaturated-groups`, `c-optimal`.
+    #[serde(default)]
+    pub design: Option<String>,
+    /// The albedo of the Lambertian reference point the prediction sees (default 0.5).
+    #[serde(default)]
+    pub reference_albedo: Option<f64>,
 }
 
 /// `[probe]`: the light probe a capture is lit by, and its exposure levels.

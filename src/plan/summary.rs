@@ -17,6 +17,14 @@ pub fn summary(plan: &Plan) -> String {
     let _ = writeln!(out, "ETA {} ({:.3} s){bound}", hms(t.eta_secs), t.eta_secs);
     let raw = if plan.keep_raw_frames { "raw frames kept" } else { "raw frames not kept" };
     let _ = writeln!(out, "disk needed {} ({} bytes, {raw})", human_bytes(t.disk_bytes), t.disk_bytes);
+    if let Some(m) = &plan.multiplex {
+        let design = m.design.as_deref().map_or("chosen per pose by predicted var(H) from the calibration".to_string(), |d| format!("`{d}` at every pose"));
+        let _ = writeln!(
+            out,
+            "multiplexed: {} × {} regions, {} frames per pose and camera ({} black at least), exposures up to {} s, design {design}",
+            m.columns, m.rows, m.frames, m.min_black_frames, m.exposure_secs
+        );
+    }
     let mut next_index = 0usize;
     for (s, segment) in plan.segments.iter().enumerate() {
         match segment {

@@ -30,6 +30,9 @@ pub struct Plan {
     pub totals: PlanTotals,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probe: Option<PlanProbe>,
+    /// The probe's frames multiplexed over regions (`[multiplex]`), where asked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multiplex: Option<PlanMultiplex>,
     /// What became of each direction of the `directions` segments (directions.rs).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub directions: Vec<super::directions::DirectionOutcome>,
@@ -58,6 +61,32 @@ pub struct Pattern {
     /// The plan's probe composed at this level for each pose (drive is then 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probe_level: Option<i32>,
+    /// Frame `k` of the pose's multiplexing design (`Plan::multiplex`): what it shows,
+    /// its exposure (at most `exposure_secs`) and weight are decided per pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multiplex_frame: Option<usize>,
+}
+
+/// `[multiplex]`, checked: the probe's frames over a grid of projector regions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanMultiplex {
+    pub columns: u32,
+    pub rows: u32,
+    /// Frames per pose and camera, black frames included.
+    pub frames: usize,
+    pub min_black_frames: usize,
+    pub exposure_secs: f64,
+    pub gain_db: f64,
+    /// `None`: chosen per pose by predicted `var(H)`; else that design's kind slug.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<String>,
+    pub reference_albedo: f64,
+}
+
+impl PlanMultiplex {
+    pub fn region_count(&self) -> usize {
+        (self.columns * self.rows) as usize
+    }
 }
 
 /// The light probe of a plan with probe patterns, resolved.

@@ -171,6 +171,7 @@ fn check_pattern(
         gain_db: p.gain_db,
         weight: p.weight,
         probe_level: p.probe_level,
+        multiplex_frame: None,
     })
 }
 

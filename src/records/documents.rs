@@ -164,7 +164,31 @@ pub enum EventData {
         /// view (engine/session/pose_patterns.rs). Absent in older journals: none.
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         skipped_patterns: Vec<usize>,
+        /// A multiplexed plan's design at this pose: what each frame slot showed.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        multiplex: Option<PoseDesignDoc>,
     },
+}
+
+/// The design a multiplexed pose was captured with (engine/session/pose_design.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseDesignDoc {
+    /// The design kind (`all_regions`, `seed_s_matrix`, `one_at_a_time`,
+    /// `unsaturated_groups`, `c_optimal`) and its full name.
+    pub kind: String,
+    pub name: String,
+    /// Whether the chooser took it (`false`: the plan named it).
+    pub chosen: bool,
+    /// Predicted pooled `var(H)` at the reference samples, (e/s)².
+    pub predicted_var_h_e2_per_s2: f64,
+    /// Per frame slot: the level each region showed (`None`: dark).
+    pub levels_of_frames: Vec<Vec<Option<i32>>>,
+    /// Per frame slot: its exposure and its weight in `H`.
+    pub exposures_secs: Vec<f64>,
+    pub weights: Vec<f64>,
+    /// Every candidate ranked, lowest predicted `var(H)` first: (`kind: name`, its
+    /// prediction; `None` where it could not make `H` here).
+    pub ranking: Vec<(String, Option<f64>)>,
 }
 
 /// What differs between an interrupted and an uninterrupted run.

@@ -55,6 +55,7 @@ pub fn pose_result_event(seq_num: u64, pose_index: usize, file: &str) -> Documen
             lamp_factor: None,
             pixels_sha256: "11".repeat(32),
             skipped_patterns: Vec::new(),
+            multiplex: None,
         },
         timestamps: timestamps("2026-01-01T00:00:01.000Z"),
     })

@@ -6,6 +6,7 @@ mod dry_run;
 mod engine_states;
 mod exit_states;
 mod interruptions;
+mod multiplexed;
 mod suspend;
 mod sync;
 mod twin;

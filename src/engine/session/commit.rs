@@ -14,6 +14,7 @@ impl Session {
         mut card_rates: BTreeMap<String, Vec<Option<f64>>>,
         mut events: Vec<EventDoc>,
         skipped_patterns: &std::collections::BTreeSet<usize>,
+        design: Option<crate::records::PoseDesignDoc>,
     ) -> Flow<PoseEnd> {
         // Kept for the pose sink, which sees them only once they are committed.
         let mut results = Vec::new();
@@ -60,6 +61,7 @@ impl Session {
                     lamp_factor,
                     pixels_sha256: sha,
                     skipped_patterns: skipped_patterns.iter().copied().collect(),
+                    multiplex: design.clone(),
                 },
                 timestamps: EventTimestamps {
                     wall_utc: utc_now_string(),

@@ -10,6 +10,7 @@ mod commit;
 mod descriptors;
 mod finish;
 mod pause;
+mod pose_design;
 mod pose_patterns;
 mod poses;
 mod steps;

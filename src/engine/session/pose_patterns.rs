@@ -21,6 +21,11 @@ pub(super) struct PosePatterns {
     pub skipped: BTreeSet<usize>,
     /// The weight each pattern's frames enter `H` with, by pattern index.
     pub weights: Vec<f64>,
+    /// A multiplexed pose's exposure per frame slot, by pattern index (`None`: the
+    /// plan's).
+    pub exposures_secs: Vec<Option<f64>>,
+    /// A multiplexed pose's design (pose_design.rs).
+    pub design: Option<super::pose_design::PoseDesign>,
 }
 
 impl PosePatterns {
@@ -90,14 +95,22 @@ impl Session {
         let lamp_reference = self.lamp_reference_pattern();
         let mut composed = BTreeMap::new();
         let mut skipped = BTreeSet::new();
+        let design = match &self.plan.multiplex {
+            Some(m) => Some(self.pose_design(m, pose.view)?),
+            None => None,
+        };
         for (i, p) in self.plan.patterns.iter().enumerate() {
-            if p.probe_level.is_none() {
-                continue;
-            }
-            let frame = self.compose_probe(i, resolution, pose.view)?;
+            let frame = match (&design, p.multiplex_frame, p.probe_level) {
+                // A design's black frame is the plan's drive-0 frame.
+                (Some(d), Some(j), _) if d.is_black(j) => continue,
+                (Some(d), Some(j), _) => self.compose_slot(&d.levels[j], resolution, pose.view)?,
+                (_, _, Some(_)) => self.compose_probe(i, resolution, pose.view)?,
+                _ => continue,
+            };
             // The lamp's reference frame is grabbed whatever it shows: its witness card
-            // tracks the lamp.
-            if Some(i) != lamp_reference && frame.iter().all(|v| *v == 0.0) {
+            // tracks the lamp. A design's frames are all taken: it was chosen knowing
+            // which pairs are empty, and its weights count on every frame.
+            if Some(i) != lamp_reference && design.is_none() && frame.iter().all(|v| *v == 0.0) {
                 skipped.insert(i);
             }
             composed.insert(i, frame);
@@ -113,8 +126,13 @@ impl Session {
                 .collect();
             keep_codes_distinct(&shows, &mut skipped, sync.layout.bits);
         }
-        let weights = weights_without(&self.plan.patterns, &skipped);
-        Ok(PosePatterns { composed, skipped, weights })
+        let slots: Vec<Option<usize>> = self.plan.patterns.iter().map(|p| p.multiplex_frame).collect();
+        let (weights, exposures_secs) = match &design {
+            // Nothing of a design is skipped: its own weights, black frames included.
+            Some(d) => (slots.iter().map(|s| s.map_or(0.0, |j| d.weights[j])).collect(), slots.iter().map(|s| s.map(|j| d.exposures_secs[j])).collect()),
+            None => (weights_without(&self.plan.patterns, &skipped), vec![None; slots.len()]),
+        };
+        Ok(PosePatterns { composed, skipped, weights, exposures_secs, design })
     }
 }
 
@@ -132,6 +150,7 @@ mod tests {
             gain_db: 0.0,
             weight,
             probe_level,
+            multiplex_frame: None,
         }
     }
 

@@ -50,7 +50,7 @@ impl Session {
                 return Ok(PoseEnd::Interrupted);
             }
             if matches!(step, Step::Checkpoint) {
-                return self.commit(rig, pose, accumulators, card_rates, events, &patterns.skipped);
+                return self.commit(rig, pose, accumulators, card_rates, events, &patterns.skipped, patterns.design.as_ref().map(|d| d.doc.clone()));
             }
         }
         Err(EngineError::Internal(format!("pose {} has no checkpoint step", pose.index)))
@@ -100,6 +100,8 @@ impl Session {
                 *shown = Some((*pattern, *frame_code));
             }
             Step::Expose { camera, exposure_secs, gain_db } => {
+                // A multiplexed slot's exposure is its pose's design's (at most the plan's).
+                let exposure_secs = &shown.and_then(|(p, _)| patterns.exposures_secs.get(p).copied().flatten()).unwrap_or(*exposure_secs);
                 let cam = camera_mut(rig, camera)?;
                 let settings = cam.settings();
                 if settings.exposure_secs != *exposure_secs {
@@ -115,8 +117,8 @@ impl Session {
                     return Err(StepError::Data(format!("grab for pattern {pattern} while pattern {shown_pattern} is shown")));
                 }
                 let position = rig.pan_tilt.position()?;
-                let Grabbed { frame, saturated_pixels, roi } = self.grab_checked(rig, pose, camera, *pattern, frame_code, events)?;
                 let weight = patterns.weights[*pattern];
+                let Grabbed { frame, saturated_pixels, roi } = self.grab_checked(rig, pose, camera, *pattern, frame_code, weight, events)?;
                 let acc = accumulators
                     .entry(camera.clone())
                     .or_insert_with(|| PoseAccumulator::new(frame.meta.width, frame.meta.height, self.threads));
@@ -167,7 +169,7 @@ impl Session {
     /// Grab one frame for a pattern. Where the rig has `[sync]` it is checked against
     /// its frame code: a rejected frame is journaled and grabbed again (a refresh
     /// later), up to the rig's `max_regrabs`; then the step fails and the pose with it.
-    /// A weighted frame with saturated pixels (outside the witness card) is journaled
+    /// A weighted frame (its weight in `H` at this pose) with saturated pixels (outside the witness card) is journaled
     /// and grabbed again at a quarter of the exposure, down to the camera's shortest, at
     /// most `MAX_SATURATION_REGRABS` times; what still saturates then is marked invalid
     /// by the accumulator.
@@ -178,12 +180,13 @@ impl Session {
         camera: &str,
         pattern: usize,
         frame_code: u64,
+        weight: f64,
         events: &mut Vec<EventDoc>,
     ) -> Result<Grabbed, StepError> {
         let timeout = self.plan.template.grab_timeout_secs;
         let refresh_secs = 1.0 / rig.projector.refresh_hz();
         let max_regrabs = self.max_regrabs();
-        let weighted = self.plan.patterns.get(pattern).is_some_and(|p| p.weight != 0.0);
+        let weighted = weight != 0.0;
         let (mut late_grabs, mut saturated_grabs, mut attempt) = (0u32, 0u32, 0u32);
         loop {
             let cam = camera_mut(rig, camera)?;
@@ -264,6 +267,11 @@ impl Session {
     pub(super) fn projector_frame(&self, pattern: usize, frame_code: u64, (width, height): (u32, u32), view: crate::plan::View, composed: Option<Arc<[f32]>>) -> Result<ProjectorFrame, StepError> {
         let p = self.plan.patterns.get(pattern).ok_or_else(|| StepError::Data(format!("no pattern {pattern}")))?;
         let content = match (p.probe_level, &p.image_file) {
+            // A multiplexed slot's composed frame (its design's black frames have none).
+            _ if p.multiplex_frame.is_some() => match composed {
+                Some(frame) => FrameContent::Pixels(frame),
+                None => FrameContent::Uniform([0.0; 3]),
+            },
             (Some(_), _) => FrameContent::Pixels(match composed {
                 Some(frame) => frame,
                 None => self.compose_probe(pattern, (width, height), view)?,
@@ -272,6 +280,13 @@ impl Session {
             (None, Some(file)) => FrameContent::Pixels(load_pattern_image(file, p.drive_rgb, width, height).map_err(StepError::Data)?),
         };
         Ok(ProjectorFrame { frame_code, width, height, content })
+    }
+
+    /// A multiplexed slot's frame: region `l` at `levels[l]`, through the compositor.
+    pub(super) fn compose_slot(&self, levels: &[Option<i32>], (width, height): (u32, u32), view: crate::plan::View) -> Result<Arc<[f32]>, StepError> {
+        let mut composer = self.composer.lock().unwrap_or_else(|e| e.into_inner());
+        let composer = composer.as_mut().ok_or_else(|| StepError::Data("a multiplexed plan, but this run has no compositor".into()))?;
+        composer.compose_regions(levels, view, width, height).map_err(|e| StepError::Data(format!("composing a multiplexed frame: {e}")))
     }
 
     /// A probe pattern's frame for a view, through the run's compositor.

@@ -14,8 +14,10 @@
 //! - `prediction`: exposures with the saturation cut, the weights, `var(H)`.
 //! - `chooser`: the lowest predicted pooled `var(H)`.
 //! - `c_optimal`: coordinate exchange for a c-optimal design.
+//! - `candidates`: every kind of design at one frame budget, and the chooser over them.
 
 pub mod c_optimal;
+pub mod candidates;
 pub mod chooser;
 pub mod design;
 pub mod hadamard;
@@ -24,6 +26,7 @@ pub mod prediction;
 pub mod s_matrix;
 pub mod unknowns;
 
+pub use candidates::{candidate_designs, choose_design, seed_block_order, Candidate, CandidateError, CandidateOptions, DesignKind};
 pub use c_optimal::{c_optimal_design, c_optimal_from_best, ExchangeOptions, ExchangeOutcome};
 pub use chooser::{choose, Choice, ChooseError, RankedDesign};
 pub use design::{

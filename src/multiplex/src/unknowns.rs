@@ -107,6 +107,8 @@ impl UnknownSpace {
 pub struct HdrTarget {
     space: UnknownSpace,
     coefficients: DVector<f64>,
+    /// Per unknown: known to be zero (empty; none when not given).
+    empty: Vec<bool>,
 }
 
 impl HdrTarget {
@@ -133,6 +135,7 @@ impl HdrTarget {
         Ok(Self {
             space,
             coefficients,
+            empty: Vec::new(),
         })
     }
 
@@ -158,7 +161,30 @@ impl HdrTarget {
         Ok(Self {
             space,
             coefficients,
+            empty: Vec::new(),
         })
+    }
+
+    /// The unknowns known to be zero here: (region, level) pairs that show nothing at
+    /// this pose (image-formation.md: "a (region, level) pair that shows nothing is not
+    /// captured"). A design need not separate them, and lighting them only costs
+    /// frames: the prediction leaves their columns out.
+    pub fn with_empty_unknowns(mut self, empty: Vec<bool>) -> Result<Self, UnknownsError> {
+        if empty.len() != self.space.unknown_count() {
+            return Err(UnknownsError::CoefficientCount { given: empty.len(), expected: self.space.unknown_count() });
+        }
+        self.empty = empty;
+        Ok(self)
+    }
+
+    /// Whether unknown `u` is known to be zero.
+    pub fn is_empty_unknown(&self, u: usize) -> bool {
+        self.empty.get(u).copied().unwrap_or(false)
+    }
+
+    /// The unknowns the pose image depends on (all but the known-zero ones).
+    pub fn active_unknowns(&self) -> Vec<usize> {
+        (0..self.space.unknown_count()).filter(|u| !self.is_empty_unknown(*u)).collect()
     }
 
     pub fn space(&self) -> &UnknownSpace {

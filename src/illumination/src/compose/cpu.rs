@@ -73,14 +73,14 @@ pub fn pixel_probe_value(i: usize, screen: &ScreenPixels, pose: &FramePose, mips
 }
 
 /// `q` in projector primaries for pixel `i`, or `None` where it shows nothing.
-fn pixel_value(i: usize, screen: &ScreenPixels, setup: &ComposeSetup, pose: &FramePose, mips: &ProbeMips, mask: Option<&[u8]>) -> Option<[f32; 3]> {
+pub(super) fn pixel_value(i: usize, screen: &ScreenPixels, setup: &ComposeSetup, pose: &FramePose, mips: &ProbeMips, mask: Option<&[u8]>) -> Option<[f32; 3]> {
     let value = pixel_probe_value(i, screen, pose, mips, mask)?;
     let c = &setup.regions[screen.region[i] as usize].primaries_from_probe;
     let inv_gain = 1.0 / screen.gain[i];
     Some([0, 1, 2].map(|k| (c[k][0] * value[0] + c[k][1] * value[1] + c[k][2] * value[2]) * inv_gain))
 }
 
-fn split_pixel(q: [f32; 3], setup: &ComposeSetup) -> [PrimarySplit; 3] {
+pub(super) fn split_pixel(q: [f32; 3], setup: &ComposeSetup) -> [PrimarySplit; 3] {
     [0, 1, 2].map(|k| split_primary(q[k], k, &setup.range, &setup.showable))
 }
 

@@ -179,3 +179,47 @@ fn a_response_with_a_black_offset_and_a_scale_is_inverted_relative_to_black() {
         assert!((camera[r] - want).abs() < 2e-3 * want, "channel {r}: {} vs {want}", camera[r]);
     }
 }
+
+/// `π F` of a point facing the centre of an `a × b` rectangle at distance `c`: four
+/// corner rectangles' form factors (the parallel-plane formula).
+fn cosine_solid_angle_sr(a: f64, b: f64, c: f64) -> f64 {
+    let (x, y) = (a / 2.0 / c, b / 2.0 / c);
+    let corner = (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan() + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan()) / (2.0 * std::f64::consts::PI);
+    4.0 * corner * std::f64::consts::PI
+}
+
+#[test]
+fn level_light_sums_to_the_screen_radiance_over_the_cosine_weighted_window() {
+    let screen = ScreenPixels::from_calibration(&plane_screen(W, H), None, RegionGrid { columns: 2, rows: 2 }).unwrap();
+    let range = LevelRange::new(-2, 3).unwrap();
+    let value = [2.5f32, 0.3, 40.0];
+    let setup = ComposeSetup::new(&identity_mixing(2.0), &gamma_with_knee_response(2.2, 0.06), None, &[4.0; 4], range).unwrap();
+    let mips = single_level(&LatLongProbe::constant(64, 32, value).unwrap());
+    // M D with D = 1 (this response spans 0..1): M itself; a black of one count/s.
+    let light = ScreenLight { camera_from_showable: [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]], black_rgb: [1.0; 3] };
+    let normals = [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]];
+    let got = level_light(&screen, &setup, &identity_pose(), &mips, None, &light, LightSamples { normals_world: &normals, stride_px: 1 }).unwrap();
+    let window = cosine_solid_angle_sr(1.22, 0.91, 1.0);
+    for ch in 0..3 {
+        // Screen radiance S · value over the window, whatever level shows it.
+        let total: f64 = (0..4).map(|r| (0..range.count()).map(|li| 10f64.powi(range.min + li as i32) * got.lit[r][li][0][ch]).sum::<f64>()).sum();
+        let want = 4.0 * f64::from(value[ch]) * window;
+        assert!((total - want).abs() <= 3e-3 * want, "channel {ch}: {total} vs {want}");
+        let behind: f64 = (0..4).flat_map(|r| got.lit[r].iter().map(|l| l[1][ch])).sum();
+        assert_eq!(behind, 0.0, "a normal facing away sees nothing");
+        assert!((got.black[0][ch] - window).abs() <= 3e-3 * window, "black {} vs {window}", got.black[0][ch]);
+    }
+    // Each of four equal quadrants holds a quarter of the light.
+    let region_total = |r: usize| (0..range.count()).map(|li| 10f64.powi(range.min + li as i32) * got.lit[r][li][0][1]).sum::<f64>();
+    for r in 1..4 {
+        assert!((region_total(r) - region_total(0)).abs() <= 1e-3 * region_total(0));
+    }
+    // Every region shows its level 0 (the smallest value, 0.3 · 4/2, is below 10) on
+    // every pixel; level 3 nowhere (the largest, 80, is below 10³).
+    let level_index = |l: i32| (l - range.min) as usize;
+    assert!((0..4).all(|r| got.lit_pixels[r][level_index(0)] == u64::from(W * H / 4)), "{:?}", got.lit_pixels);
+    assert!((0..4).all(|r| got.lit_pixels[r][level_index(3)] == 0), "{:?}", got.lit_pixels);
+    // A coarser stride stands for the same light.
+    let coarse = level_light(&screen, &setup, &identity_pose(), &mips, None, &light, LightSamples { normals_world: &normals, stride_px: 4 }).unwrap();
+    assert!((coarse.black[0][0] - window).abs() <= 1e-2 * window);
+}

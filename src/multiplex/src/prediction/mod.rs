@@ -121,12 +121,22 @@ pub fn predict(
 ) -> Result<Prediction, PredictionError> {
     let (matrix, frames) = checked_frame_noise(design, target, noise, samples)?;
     let lit_matrix = lit_rows(&matrix, &frames.lit_frames);
+    // Unknowns known to be zero need no separating: their columns are left out.
+    let active = target.active_unknowns();
+    let (lit_matrix, c) = if active.len() == matrix.ncols() {
+        (lit_matrix, target.coefficients().clone())
+    } else {
+        (
+            DMatrix::from_fn(lit_matrix.nrows(), active.len(), |i, k| lit_matrix[(i, active[k])]),
+            DVector::from_iterator(active.len(), active.iter().map(|&u| target.coefficients()[u])),
+        )
+    };
     let covariance = lit_covariance(
         &frames.mean_lit_variance(),
         frames.mean_black_estimate_variance(),
     );
     let lit_weights =
-        optimal_weights(&lit_matrix, &covariance, target.coefficients()).map_err(|failure| {
+        optimal_weights(&lit_matrix, &covariance, &c).map_err(|failure| {
             match failure {
                 WeightFailure::Infeasible {
                     worst_relative_residual,
