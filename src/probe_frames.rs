@@ -275,21 +275,42 @@ pub fn plan_regions(plan: &crate::plan::Plan) -> RegionGrid {
     plan.multiplex.as_ref().map_or(RegionGrid { columns: 1, rows: 1 }, |m| RegionGrid { columns: m.columns, rows: m.rows })
 }
 
-/// A capture's compositor: the calibration file `rig` names, in the folder the rig was
-/// loaded from, which must hash as the plan recorded; for the plan's first camera,
-/// composed for `[probe].object_point_board_m` (the board's origin when absent).
-pub fn capture_probe_frames(rig: &vilcap_scene::RigFile, rig_folder: Option<&std::path::Path>, plan: &crate::plan::Plan, probe: &crate::plan::PlanProbe) -> Result<ProbeFrames, String> {
+/// The calibration file `rig` names, in the folder the rig was loaded from, which must
+/// hash as the plan recorded and match the rig.
+pub fn plan_calibration(rig: &vilcap_scene::RigFile, rig_folder: Option<&std::path::Path>, plan: &crate::plan::Plan) -> Result<vilcap_scene::calibration::CalibrationSet, String> {
     use vilcap_scene::calibration::CalibrationSet;
-    let folder = rig_folder.ok_or_else(|| format!("rig {}: it is embedded in the binary and has no calibration file to compose the probe from", rig.name))?;
+    let folder = rig_folder.ok_or_else(|| format!("rig {}: it is embedded in the binary and has no calibration file", rig.name))?;
     let path = folder.join(&rig.calibration_file);
     let set = CalibrationSet::load(&path).map_err(|e| e.to_string())?;
     if set.source.file_sha256.as_ref() != Some(&plan.calibration_sha256) {
         return Err(format!("{}: it no longer hashes to {}, the calibration the run was planned with", path.display(), plan.calibration_sha256));
     }
     set.check_matches_rig(rig).map_err(|f| format!("{}: {f}", path.display()))?;
+    Ok(set)
+}
+
+/// A capture's compositor: the plan's calibration (`plan_calibration`), for the plan's
+/// first camera, composed for `[probe].object_point_board_m` (the board's origin when
+/// absent).
+pub fn capture_probe_frames(rig: &vilcap_scene::RigFile, rig_folder: Option<&std::path::Path>, plan: &crate::plan::Plan, probe: &crate::plan::PlanProbe) -> Result<ProbeFrames, String> {
+    let set = plan_calibration(rig, rig_folder, plan).map_err(|e| format!("composing the probe: {e}"))?;
     let camera = plan.template.cameras.first().ok_or("the plan has no camera")?;
     let object_point = probe.object_point_board_m.map_or(Point3::origin(), Point3::from);
     calibration_probe_frames(&set, camera, probe, object_point, plan_regions(plan)).map_err(|e| format!("composing the probe: {e}"))
+}
+
+/// A capture's camera noise: `camera`'s photon transfer (and dark current) in `set`;
+/// `None` where it holds no photon transfer.
+pub fn capture_camera_noise(set: &vilcap_scene::calibration::CalibrationSet, camera: &str) -> Option<crate::engine::accumulate::CameraNoise> {
+    let camera = set.camera(camera)?;
+    let transfer = camera.photon_transfer.as_ref()?;
+    let dark = camera.dark.as_ref().map_or(0.0, |d| d.dark_current_counts_per_sec * transfer.electrons_per_count);
+    Some(crate::engine::accumulate::CameraNoise {
+        electrons_per_count: transfer.electrons_per_count,
+        read_noise_electrons: transfer.read_noise_electrons,
+        full_well_electrons: transfer.full_well_electrons,
+        dark_current_electrons_per_sec: dark.max(0.0),
+    })
 }
 
 #[cfg(test)]
@@ -357,6 +378,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A capture's noise is its calibration's: photon transfer, and dark current in
+    /// electrons; none without photon transfer.
+    #[test]
+    fn a_captures_camera_noise_comes_from_its_photon_transfer_and_dark_signal() {
+        use vilcap_scene::calibration::{DarkModel, PhotonTransfer};
+        let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
+        let (mut set, _) = twin_true_calibration(&rig.rig, rig.world.as_ref().unwrap()).unwrap();
+        let camera = set.cameras[0].name.clone();
+        set.cameras[0].photon_transfer = None;
+        assert_eq!(capture_camera_noise(&set, &camera), None);
+        set.cameras[0].photon_transfer = Some(PhotonTransfer { format_version: 1, electrons_per_count: 1.5, read_noise_electrons: 4.0, full_well_electrons: 9000.0 });
+        set.cameras[0].dark = Some(DarkModel { format_version: 1, bias_counts: 0.0, dark_current_counts_per_sec: 10.0, measured_exposures_secs: Vec::new(), measured_dark_counts: Vec::new() });
+        let noise = capture_camera_noise(&set, &camera).unwrap();
+        assert_eq!((noise.electrons_per_count, noise.read_noise_electrons, noise.full_well_electrons), (1.5, 4.0, 9000.0));
+        assert!((noise.dark_current_electrons_per_sec - 15.0).abs() < 1e-12);
+        assert_eq!(capture_camera_noise(&set, "nobody"), None);
     }
 
     #[test]

@@ -128,6 +128,8 @@ struct Devices {
     virtual_clock: Option<VirtualClock>,
     composer: Option<Box<dyn crate::engine::PatternComposer>>,
     pose_sink: Option<Box<dyn crate::engine::PoseSink>>,
+    /// A capture's calibrated camera noise (`probe_frames::capture_camera_noise`).
+    camera_noise: Option<crate::engine::accumulate::CameraNoise>,
 }
 
 /// What a dry run simulates: which simulator, and for the twin the rig's resolved
@@ -195,6 +197,7 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
             virtual_clock: Some(vc),
             composer,
             pose_sink,
+            camera_noise: None,
         });
     }
     // A capture runs on the wall clock, with every device's traffic in the run's wire log.
@@ -214,6 +217,7 @@ fn devices_for(rig: &RigFile, dry: Option<&DryRunSim<'_>>, seed: u64, initial: P
         virtual_clock: None,
         composer: None,
         pose_sink: None,
+        camera_noise: None,
     })
 }
 
@@ -259,6 +263,7 @@ pub fn start_run_in(run: RunDir, plan: &Plan, rig: &LoadedRig, dry_run: bool, op
     let dry = DryRunSim { simulator, world: rig.world.as_ref(), twin_render: &opts.twin_render, threads: opts.threads, probe: plan.probe.as_ref(), plan, slf_run: Some(&run) };
     let mut devices = devices_for(&rig.rig, dry_run.then_some(&dry), plan.seed, initial, Some(&run.abs(WIRE_LOG)))?;
     devices.composer = devices.composer.or(capture_composer);
+    devices.camera_noise = capture_noise(&rig.rig, rig.folder.as_deref(), plan, dry_run);
     tracing::info!("{}", if dry_run { format!("dry run on {}", simulator.describe()) } else { "capture on the rig's devices".to_string() });
     let name = run.name.clone();
     let (setup, sim, clock) = setup(run.clone(), plan.clone(), rig.rig.clone(), devices, dry_run, opts);
@@ -289,6 +294,7 @@ fn setup(run: RunDir, plan: Plan, rig: RigFile, d: Devices, dry_run: bool, mut o
         threads: opts.threads,
         composer: d.composer,
         pose_sink: d.pose_sink,
+        camera_noise: d.camera_noise,
     };
     (setup, d.sim, d.clock)
 }
@@ -348,7 +354,23 @@ fn recorded_devices(run: &RunDir, rig: &RigFile, plan_file: &PlanFile, seed: u64
     let capture_composer = if opts.is_some() { capture_composer(rig, plan_file.rig_folder.as_deref(), &plan_file.plan, plan_file.dry_run)? } else { None };
     let mut devices = devices_for(rig, plan_file.dry_run.then_some(&dry), seed, initial, Some(&run.abs(WIRE_LOG)))?;
     devices.composer = devices.composer.or(capture_composer);
+    devices.camera_noise = capture_noise(rig, plan_file.rig_folder.as_deref(), &plan_file.plan, plan_file.dry_run);
     Ok(devices)
+}
+
+/// A capture's calibrated camera noise; `None` in a dry run (the simulation's is the
+/// truth there) or where the calibration holds no photon transfer for the plan's first
+/// camera (the rig's simulation parameters or the defaults stand in, as the log says).
+fn capture_noise(rig: &RigFile, folder: Option<&Path>, plan: &Plan, dry_run: bool) -> Option<crate::engine::accumulate::CameraNoise> {
+    if dry_run {
+        return None;
+    }
+    let camera = plan.template.cameras.first()?;
+    let noise = crate::probe_frames::plan_calibration(rig, folder, plan).ok().and_then(|set| crate::probe_frames::capture_camera_noise(&set, camera));
+    if noise.is_none() {
+        tracing::warn!("rig {}: no photon transfer calibrated for the plan's first camera: H's variances use the rig's simulation parameters", rig.name);
+    }
+    noise
 }
 
 /// A capture's probe compositor (`probe_frames::capture_probe_frames`); `None` for a

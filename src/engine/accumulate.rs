@@ -36,6 +36,16 @@ pub struct NoiseModel {
     pub full_well_electrons: Option<f64>,
 }
 
+/// A camera's measured noise (the calibration's photon transfer and dark signal), which
+/// a capture uses in place of the rig's simulation parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraNoise {
+    pub electrons_per_count: f64,
+    pub read_noise_electrons: f64,
+    pub full_well_electrons: f64,
+    pub dark_current_electrons_per_sec: f64,
+}
+
 impl NoiseModel {
     /// The lowest code a saturated photosite of this frame reads: the converter's top,
     /// or the full well's code at the frame's gain where that comes first.

@@ -112,6 +112,9 @@ pub struct SessionSetup {
     pub composer: Option<Box<dyn crate::engine::PatternComposer>>,
     /// Takes each committed pose's images (none: nothing is built from them).
     pub pose_sink: Option<Box<dyn crate::engine::PoseSink>>,
+    /// The plan's first camera's calibrated noise (a capture with photon transfer in its
+    /// calibration); none: the rig's simulation parameters, or the defaults.
+    pub camera_noise: Option<crate::engine::accumulate::CameraNoise>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -161,6 +164,8 @@ pub struct Session {
     p: Progress,
     reason: String,
     noise: NoiseModel,
+    /// The camera's dark current (calibrated, or the simulation's), for predictions.
+    dark_current_electrons_per_sec: f64,
     threads: usize,
     composer: std::sync::Mutex<Option<Box<dyn crate::engine::PatternComposer>>>,
     pose_sink: Option<Box<dyn crate::engine::PoseSink>>,
@@ -226,6 +231,16 @@ impl Session {
         // A real camera's full well is the calibration's to measure; the simulators'
         // is the physics they run on.
         let full_well_electrons = (setup.dry_run || setup.rig.simulation.is_some()).then_some(physics.full_well_electrons);
+        let (noise, dark_current_electrons_per_sec) = match setup.camera_noise {
+            Some(c) => (
+                NoiseModel { electrons_per_count: c.electrons_per_count, read_noise_electrons: c.read_noise_electrons, full_well_electrons: Some(c.full_well_electrons) },
+                c.dark_current_electrons_per_sec,
+            ),
+            None => (
+                NoiseModel { electrons_per_count: physics.electrons_per_count, read_noise_electrons: physics.read_noise_electrons, full_well_electrons },
+                physics.dark_current_electrons_per_sec,
+            ),
+        };
         let s = Session {
             run: setup.run,
             plan: setup.plan,
@@ -243,11 +258,8 @@ impl Session {
             appends: 0,
             p,
             reason: String::new(),
-            noise: NoiseModel {
-                electrons_per_count: physics.electrons_per_count,
-                read_noise_electrons: physics.read_noise_electrons,
-                full_well_electrons,
-            },
+            noise,
+            dark_current_electrons_per_sec,
             threads: setup.threads,
             composer: std::sync::Mutex::new(setup.composer),
             pose_sink: setup.pose_sink,

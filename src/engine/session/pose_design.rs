@@ -6,7 +6,8 @@
 //! the object (`PatternComposer::level_light`), seen on a Lambertian point of the plan's
 //! reference albedo, in electrons (`ρ/π · E · K`, K the camera's electrons per count), one
 //! sample per normal and colour channel; the noise model is the camera's (read noise,
-//! gain, full well or the converter's top, dark current). The chooser
+//! gain, full well or the converter's top, dark current: the calibration's photon
+//! transfer and dark signal in a capture that has them, else the rig's simulation). The chooser
 //! (`vilcap_multiplex::choose_design`) takes the design with the lowest predicted pooled
 //! `var(H)` among every kind at the plan's frame budget, or the plan names one. `H`'s
 //! coefficients are `10^L` in every region (all regions share the screen's scale).
@@ -45,7 +46,7 @@ impl Session {
         let k_at_gain = k / 10f64.powf(m.gain_db / 20.0);
         let adc_top_e = (((1u64 << cam.bit_depth.clamp(1, 16)) - 1) as f64) * k_at_gain;
         let full_well_e = self.noise.full_well_electrons.map_or(adc_top_e, |fw| fw.min(adc_top_e));
-        let dark_current_e_per_s = self.rig.simulation.as_ref().map_or(0.0, |s| s.dark_current_electrons_per_sec);
+        let dark_current_e_per_s = self.dark_current_electrons_per_sec;
         Ok(DesignNoise {
             dark_current_e_per_s,
             read_noise_e: self.noise.read_noise_electrons,
