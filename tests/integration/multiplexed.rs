@@ -104,3 +104,33 @@ fn same_h_as_per_level(design: &str) {
         assert!(z2 < 1.5, "pose {pose}: mean squared difference {z2:.3} of the two images' variances");
     }
 }
+
+/// A multiplexed run paused after its first pose and resumed chooses the same designs and
+/// leaves the same records as an uninterrupted one.
+#[test]
+fn a_paused_and_resumed_multiplexed_run_equals_an_uninterrupted_one() {
+    use crate::support::{act_at, retry_busy, tree_hashes};
+    use std::sync::atomic::AtomicUsize;
+    use std::sync::Arc;
+    use vilcap::engine::{ControlAction, ControlRequest, ObserverAction, PauseBehavior};
+    use vilcap::records::{comparable_records, RunDir};
+    use vilcap::runner::resume_run;
+
+    let tmp = tempfile::tempdir().unwrap();
+    let (plan, rig) = plan_from_text(tmp.path(), "multiplexed", &multiplexed("chosen"));
+    let straight = start_run(&plan, &rig, &tmp.path().join("straight"), true, RunOptions::default()).unwrap();
+    assert_eq!(straight.outcome.exit, ExitStatus::Done, "{}", straight.outcome.reason);
+    // A pose is about 55 observations (moves, settle, 16 × show, expose, grab,
+    // checkpoint); a pause asked in the first takes effect at its checkpoint.
+    let seen = Arc::new(AtomicUsize::new(0));
+    let pause = || ObserverAction::Request(ControlRequest::new(ControlAction::Pause, "test"));
+    let opts = RunOptions { observer: Some(act_at(20, seen.clone(), pause)), pause: PauseBehavior::Exit, ..RunOptions::default() };
+    let first = start_run(&plan, &rig, &tmp.path().join("paused"), true, opts).unwrap();
+    assert_eq!(first.outcome.exit, ExitStatus::Paused, "{}", first.outcome.reason);
+    assert!(first.outcome.poses_done < plan.totals.poses);
+    let resumed = retry_busy(|| resume_run(&first.run, RunOptions::default())).unwrap();
+    assert_eq!(resumed.outcome.exit, ExitStatus::Done, "{}", resumed.outcome.reason);
+    let run = RunDir::open(&first.run.path).unwrap();
+    assert_eq!(comparable_records(&run).unwrap(), comparable_records(&straight.run).unwrap());
+    assert_eq!(tree_hashes(&run.path.join("poses")), tree_hashes(&straight.run.path.join("poses")), "pose results bit for bit");
+}
