@@ -2,7 +2,7 @@
 //! ground-truth renderer's furnace test, the materials' directional albedo, the probe
 //! convention seen in a mirrored sphere, the Reference mode's own integration error and
 //! the Preview mode's error and speed; the near-field rig renderer's checks, a corner
-//! screen's wall-to-wall light (path depth 2) and the room's light among them.
+//! screen's wall-to-wall light (path depth 2), the room's light and the board's bounce among them.
 
 use crate::bench::figure::{Bound, Figure, Kind};
 use vilcap_twin::ground_truth as gt;
@@ -64,6 +64,11 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
         let room = rig_checks::room_check(&RigRenderOptions::default()).map_err(|e| e.to_string())?;
         out.push(Figure::new("room_rel_error", room.room_rel_error, "ratio", Bound::AtMost(rig_checks::ROOM_BOUND_REL), Kind::Accuracy));
         out.push(Figure::new("room_share", room.room_share, "ratio", Bound::Reported, Kind::Accuracy));
+        // The board's bounce (path depth 2): the default object resting on a white
+        // board, at the renderer's board grid against one four times finer.
+        let board = rig_checks::board_bounce_check(&RigRenderOptions::default()).map_err(|e| e.to_string())?;
+        out.push(Figure::new("board_bounce_rel_error", board.board_bounce_rel_error, "ratio", Bound::AtMost(rig_checks::BOARD_BOUNCE_BOUND_REL), Kind::Accuracy));
+        out.push(Figure::new("board_bounce_share", board.board_bounce_share, "ratio", Bound::Reported, Kind::Accuracy));
     }
     if timing {
         let preview = gt::ground_truth_preview_secs(PREVIEW_TIMING_SIZE_PX).map_err(|e| e.to_string())?;

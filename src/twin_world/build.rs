@@ -8,6 +8,7 @@ use vilcap_scene::rig::RigFile;
 use vilcap_scene::world::{rotation_from_forward_up, ScreenShape, World};
 use vilcap_twin::geometry::Camera;
 use vilcap_twin::rig::{
+    BoardPlane,
     BoxOccluder, Flare, LightPaths, ProjectorConfig, RigCamera, RigError, RigObject, RigSurface, RigWorld, RoomBounce, ScreenConfig, ScreenPanel,
     ScreenReflectance, Spreading, MAX_PATH_DEPTH,
 };
@@ -38,13 +39,11 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
     let spec = &world.spec;
 
     let lp = &spec.light_paths;
-    for (on, key) in [(lp.object_interreflection, "object_interreflection"), (lp.board_bounce, "board_bounce")] {
-        if on {
-            return Err(not_modelled(
-                &format!("world.light_paths.{key}"),
-                "the twin renders the screen's light, a corner screen's walls lighting each other and the room's light, not this; set it to false",
-            ));
-        }
+    if lp.object_interreflection {
+        return Err(not_modelled(
+            "world.light_paths.object_interreflection",
+            "the twin renders the screen's light, a corner screen's walls lighting each other, the room's light and the board's bounce, not the object lighting itself; set it to false",
+        ));
     }
     if !(1..=MAX_PATH_DEPTH).contains(&lp.path_depth) {
         return Err(invalid("world.light_paths.path_depth", format!("{}: the twin renders paths of 1 ..= {MAX_PATH_DEPTH} reflections", lp.path_depth)));
@@ -55,6 +54,9 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
             "world.light_paths.path_depth",
             "1 with corner_interreflection on: one wall lighting the other is a path of depth 2 (set path_depth ≥ 2, or corner_interreflection = false)".into(),
         ));
+    }
+    if lp.board_bounce && lp.path_depth < 2 {
+        return Err(invalid("world.light_paths.path_depth", "1 with board_bounce on: screen → board → object is a path of depth 2 (set path_depth ≥ 2, or board_bounce = false)".into()));
     }
     if lp.room_bounce && lp.path_depth < 2 {
         return Err(invalid("world.light_paths.path_depth", "1 with room_bounce on: light off the room is a path of depth 2 (set path_depth ≥ 2, or room_bounce = false)".into()));
@@ -143,11 +145,17 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         cameras,
         object: Some(object),
         mirror_sphere: None,
-        board: None,
+        // The tracking board: a uniform Lambertian plate of the tag grid plus its margin
+        // at the board's mean albedo (the tags' black and white cells are not drawn).
+        board: Some({
+            let [half_width_m, half_height_m] = spec.board.half_extents_m();
+            BoardPlane { board_from_plane: spec.board.board_from_grid(), half_width_m, half_height_m, albedo_rel: [spec.board.albedo_fraction; 3] }
+        }),
         // On a flat screen corner_interreflection means nothing.
         light_paths: LightPaths {
             corner_interreflection: corner && lp.corner_interreflection,
             room: lp.room_bounce.then_some(RoomBounce { reflectance_rel: lp.room_reflectance_fraction, area_m2: lp.room_area_m2 }),
+            board_bounce: lp.board_bounce,
             path_depth: lp.path_depth,
             ..LightPaths::default()
         },

@@ -19,7 +19,14 @@
 //!   a pinhole) and the rolling shutter. The PSF is rendered; vignetting is applied by
 //!   the twin camera (`TwinCameraConfig::vignetting_at_corner`).
 //! - Object: the resolved mesh (already in the board frame) and material; its
-//!   reference point `o_B` is the centre of its bounding sphere. No board is rendered.
+//!   reference point `o_B` is the centre of its bounding sphere.
+//! - Board: `[world.board]` as a uniform Lambertian plate — the tag grid plus
+//!   `margin_m` each side, at `albedo_fraction` (the tags' black and white cells are
+//!   not drawn: a stated dry-run approximation; the board-pose images of the tracker
+//!   are the target renderer's, with every tag). It is lit by the screen, shadowed by
+//!   the object, seen by the cameras, blocks the screen's light from below, and with
+//!   `board_bounce` lights the object (vilcap-twin `rig/board_bounce.rs`; needs
+//!   `path_depth` ≥ 2).
 //! - Light paths: black level, flare and spreading follow their switches. A corner
 //!   screen's walls lighting each other (`corner_interreflection`) are rendered up to
 //!   `path_depth` (depth 2 is one wall lit by the other; vilcap-twin `rig/interwall.rs`),
@@ -28,7 +35,7 @@
 //!   enclosure lit by the screen (vilcap-twin `rig/room.rs`), with `path_depth − 1`
 //!   reflections in it; it too needs `path_depth` ≥ 2. What the
 //!   renderer does not model is **refused** with the field and the reason
-//!   (`TwinWorldError::NotModelled`): `object_interreflection`, `board_bounce`. Refused rather than switched off so an image never claims light it
+//!   (`TwinWorldError::NotModelled`): `object_interreflection`. Refused rather than switched off so an image never claims light it
 //!   lacks; the rig files that run on the twin state those switches off. A
 //!   `path_depth` above what the switches that are on can use renders what they give.
 //!   A mirror sphere on the board (`[world.sphere]`) is refused too: the renderer's

@@ -28,13 +28,30 @@ fn bounces_the_renderer_does_not_model_are_refused_with_the_field() {
     let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
     assert!(e.starts_with("rig sim: world.light_paths.object_interreflection:"), "{e}");
     world.spec.light_paths.object_interreflection = false;
+    // The board's bounce is screen → board → object: depth 2.
+    let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
+    assert!(e.starts_with("rig sim: world.light_paths.path_depth:") && e.contains("board_bounce"), "{e}");
+    world.spec.light_paths.path_depth = 2;
     assert!(rig_world(&rig.rig, &world, 3).unwrap_err().to_string().contains("does not divide by the decimation 3"));
+}
+
+#[test]
+fn the_board_is_a_lambertian_plate_of_the_tag_grid_and_its_margin_and_bounces_light() {
+    let rig = sim_rig();
+    let world = rig.world.as_ref().unwrap();
+    let w = rig_world(&rig.rig, world, 4).unwrap();
+    let board = w.board.as_ref().expect("the dry run renders the board");
+    // Six by four 25 mm tags 6 mm apart and a 1 cm margin each side: 0.200 m by 0.138 m.
+    assert!((2.0 * board.half_width_m - 0.200).abs() < 1e-12 && (2.0 * board.half_height_m - 0.138).abs() < 1e-12, "{board:?}");
+    assert_eq!(board.albedo_rel, [0.6; 3]);
+    assert!(w.light_paths.board_bounce && w.light_paths.path_depth == 2);
 }
 
 #[test]
 fn the_room_is_rendered_from_its_reflectance_and_area_at_path_depth_two_or_more() {
     let rig = sim_rig();
     let mut world = rig.world.clone().unwrap();
+    (world.spec.light_paths.board_bounce, world.spec.light_paths.path_depth) = (false, 1);
     world.spec.light_paths.room_bounce = true;
     let e = rig_world(&rig.rig, &world, 4).unwrap_err().to_string();
     assert!(e.starts_with("rig sim: world.light_paths.path_depth:") && e.contains("room_bounce"), "{e}");

@@ -30,7 +30,11 @@ fn the_multiplexed_example_plans_its_slots_and_its_dry_run_reports_each_poses_de
     assert!(stdout.contains("multiplexed: 2 × 2 regions, 16 frames per pose and camera (2 black at least), exposures up to 0.3 s, design chosen per pose"), "{stdout}");
     let out = vilcap_cmd(&runs, &["dry-run", seq]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let run = std::fs::read_dir(&runs).unwrap().map(|e| e.unwrap().path()).find(|p| p.is_dir()).expect("a run folder");
+    let run = std::fs::read_dir(&runs)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("multiplexed-")))
+        .expect("a run folder");
     let out = vilcap_cmd(&runs, &["report", run.to_str().unwrap()]).output().unwrap();
     let report = String::from_utf8(out.stdout).unwrap();
     assert!(out.status.success(), "{report}\n{}", String::from_utf8_lossy(&out.stderr));

@@ -9,8 +9,9 @@ use vilcap::records::{comparable_records, read_exr_channels, read_journal, Docum
 use vilcap::runner::{resume_run, start_run, DrySimulator, RunOptions};
 use vilcap_scene::LoadedRig;
 
-/// Pixels surely on the object and surely off it in pose `i`'s image: the object's
-/// bounding sphere projected through the camera at the pose's view.
+/// Pixels surely on the object and surely off it (and off the board under it) in pose
+/// `i`'s image: the object's bounding sphere projected through the camera at the pose's
+/// view, and each pixel's ray met with the board's plate.
 fn object_and_background(rig: &LoadedRig, pan_rad: f64, tilt_rad: f64) -> (Vec<bool>, Vec<bool>) {
     let world = rig.world.as_ref().expect("the sim rig has a world");
     let rw = vilcap::twin_world::rig_world(&rig.rig, world, 4).unwrap();
@@ -22,11 +23,21 @@ fn object_and_background(rig: &LoadedRig, pan_rad: f64, tilt_rad: f64) -> (Vec<b
     let (w, h) = (cam.width_px, cam.height_px);
     let mut on = vec![false; (w * h) as usize];
     let mut off = vec![false; (w * h) as usize];
+    let world_from_plate = world.world_from_board(pan_rad, tilt_rad) * world.spec.board.board_from_grid();
+    let [hw, hh] = world.spec.board.half_extents_m();
+    let on_board = |x: u32, y: u32| {
+        let Ok(ray) = cam.ray_through_pixel(x as f64, y as f64) else { return false };
+        let o = world_from_plate.inverse_transform_point(&nalgebra::Point3::from(ray.origin_m));
+        let d = world_from_plate.inverse_transform_vector(&nalgebra::Vector3::from(ray.dir));
+        let t = -o.z / d.z;
+        let q = o + d * t;
+        t > 0.0 && q.x.abs() <= hw * 1.05 && q.y.abs() <= hh * 1.05
+    };
     for y in 0..h {
         for x in 0..w {
             let d = ((x as f64 - u).powi(2) + (y as f64 - v).powi(2)).sqrt();
             on[(y * w + x) as usize] = d < 0.5 * r_px;
-            off[(y * w + x) as usize] = d > 1.6 * r_px;
+            off[(y * w + x) as usize] = d > 1.6 * r_px && !on_board(x, y);
         }
     }
     (on, off)

@@ -65,6 +65,7 @@
 // `!(x > 0.0)` is how these checks refuse NaN along with the out-of-range values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod board_bounce;
 mod emitters;
 mod error;
 mod intercept;

@@ -27,6 +27,7 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
+use super::board_bounce::BoardBounce;
 use super::emitters::EmitterTree;
 use super::error::{invalid, RigError};
 use super::mirror::{integrate, mirror_term, MirrorTerm};
@@ -78,6 +79,9 @@ pub struct RigRenderOptions {
     /// With a room (`LightPaths::room`): `n × n` directions per shading point for the
     /// share of its hemisphere that sees the room (room.rs).
     pub room_samples_per_axis: u32,
+    /// With the board's bounce (`LightPaths::board_bounce`): cells along the board's
+    /// longer side (board_bounce.rs).
+    pub board_cells_per_axis: u32,
 }
 
 impl Default for RigRenderOptions {
@@ -102,6 +106,7 @@ impl Default for RigRenderOptions {
             exact_walk_max_lit_pixels: 256,
             object_visibility_rad: 0.3,
             room_samples_per_axis: 16,
+            board_cells_per_axis: 12,
         }
     }
 }
@@ -187,6 +192,8 @@ pub struct PoseCache<'a> {
     transport: Option<Transport>,
     /// Per shading point R(x), with a room (room.rs).
     room_kernels: Option<Vec<[f32; 3]>>,
+    /// The board's cells and each point's weights toward them (board_bounce.rs).
+    board_bounce: Option<BoardBounce>,
     setup_ms: f64,
 }
 
@@ -339,6 +346,9 @@ fn check_options(o: &RigRenderOptions) -> Result<(), RigError> {
     if !(o.cut_lobe_opening_fraction > 0.0 && o.cut_lobe_opening_fraction < 1.0) {
         return Err(invalid("cut_lobe_opening_fraction", o.cut_lobe_opening_fraction, "must be in (0, 1)"));
     }
+    if o.board_cells_per_axis == 0 || o.board_cells_per_axis > 256 {
+        return Err(invalid("board_cells_per_axis", o.board_cells_per_axis, "must be in 1..=256"));
+    }
     if o.room_samples_per_axis == 0 || o.room_samples_per_axis > 64 {
         return Err(invalid("room_samples_per_axis", o.room_samples_per_axis, "must be in 1..=64"));
     }
@@ -448,6 +458,19 @@ impl PreparedRig {
             object_mask.extend(m);
             shade_points.extend(p);
         }
+        // The board's cells are shaded with the rest (their light is the bounce's source).
+        let bounce_board = self.world.board.as_ref().filter(|_| self.world.light_paths.board_bounce);
+        let first_cell = shade_points.len();
+        let cell_corners: Vec<[[f64; 3]; 4]> = match bounce_board {
+            Some(b) => super::board_bounce::board_cells(b, world_from_board, options.board_cells_per_axis)
+                .into_iter()
+                .map(|(corners, sp)| {
+                    shade_points.push(sp);
+                    corners
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         let transport = options.transport_cache.then(|| {
             let params = CutParams { theta_rad: options.cut_opening_angle_rad, edge_theta_rad: options.cut_edge_opening_rad, lobe_fraction: options.cut_lobe_opening_fraction, object_visibility_rad: options.object_visibility_rad };
             Transport::build(self, &scene, &shade_points, params, options.threads)
@@ -469,7 +492,8 @@ impl PreparedRig {
             let lit = |panel: usize, at: [f64; 3]| self.screen_pixel(at, panel).is_some();
             super::room::room_kernels(&scene, &shade_points, &lit_screen, &lit, options.room_samples_per_axis, options.threads)
         });
-        Ok(PoseTerms { camera: cam, rows, object_mask, shade_points, transport, room_kernels })
+        let board_bounce = bounce_board.map(|b| BoardBounce::build(&scene, b, &shade_points, first_cell, &cell_corners, options.threads));
+        Ok(PoseTerms { camera: cam, rows, object_mask, shade_points, transport, room_kernels, board_bounce })
     }
 
     /// The projector pixel whose footprint a screen point lies in.
@@ -505,14 +529,15 @@ struct PoseTerms {
     shade_points: Vec<ShadePoint>,
     transport: Option<Transport>,
     room_kernels: Option<Vec<[f32; 3]>>,
+    board_bounce: Option<BoardBounce>,
 }
 
 fn build_pose_cache<'a>(rig: RigRef<'a>, camera: usize, world_from_board: &Isometry3<f64>, options: &RigRenderOptions) -> Result<PoseCache<'a>, RigError> {
     let t0 = std::time::Instant::now();
     let terms = rig.pose_terms(camera, world_from_board, options)?;
-    let PoseTerms { camera, rows, object_mask, shade_points, transport, room_kernels } = terms;
+    let PoseTerms { camera, rows, object_mask, shade_points, transport, room_kernels, board_bounce } = terms;
     let setup_ms = t0.elapsed().as_secs_f64() * 1e3;
-    Ok(PoseCache { rig, world_from_board: *world_from_board, camera, options: options.clone(), rows, object_mask, shade_points, transport, room_kernels, setup_ms })
+    Ok(PoseCache { rig, world_from_board: *world_from_board, camera, options: options.clone(), rows, object_mask, shade_points, transport, room_kernels, board_bounce, setup_ms })
 }
 
 impl PoseCache<'_> {
@@ -568,6 +593,20 @@ impl PoseCache<'_> {
         let psf = self.options.psf_sigma_px;
         let (theta, lobe) = (self.options.opening_angle_rad, self.options.lobe_opening_fraction);
         let room = super::room::room_radiance(&self.rig.world.light_paths, screen);
+        // A shading point's light from the screen and the room, by the frame's mode.
+        let shade_point = |k: usize| -> [f64; 3] {
+            let sp = &self.shade_points[k];
+            let l = match (cached, &moments, &tree, mode) {
+                (Some(t), Some(m), _, _) => t.shade(k, m, screen),
+                (_, _, Some(t), _) => shade_fast(&scene, t, sp, theta, lobe),
+                (_, _, None, ShadeMode::Reference { emitter_sub_samples }) => shade_reference(&scene, screen, sp, emitter_sub_samples),
+                _ => [0.0; 3],
+            };
+            let r = self.room_kernels.as_ref().map_or([0.0; 3], |kernels| kernels[k].map(f64::from));
+            [0, 1, 2].map(|c| l[c] + r[c] * room[c])
+        };
+        // The board's cells this frame: the bounce's source.
+        let cell_radiance: Vec<[f64; 3]> = self.board_bounce.as_ref().map_or_else(Vec::new, |b| (b.first_cell..b.first_cell + b.cells).map(shade_point).collect());
         let rows = par_rows(h, self.options.threads, |y| {
             let mut row = vec![[0.0; 3]; w as usize];
             let mut records: Vec<([f64; 2], [f64; 3])> = Vec::new();
@@ -575,16 +614,10 @@ impl PoseCache<'_> {
                 let px = &mut row[*x as usize];
                 match term {
                     Term::Shade(k) => {
-                        let sp = &self.shade_points[*k as usize];
-                        let l = match (cached, &moments, &tree, mode) {
-                            (Some(t), Some(m), _, _) => t.shade(*k as usize, m, screen),
-                            (_, _, Some(t), _) => shade_fast(&scene, t, sp, theta, lobe),
-                            (_, _, None, ShadeMode::Reference { emitter_sub_samples }) => shade_reference(&scene, screen, sp, emitter_sub_samples),
-                            _ => [0.0; 3],
-                        };
-                        let r = self.room_kernels.as_ref().map_or([0.0; 3], |kernels| kernels[*k as usize].map(f64::from));
+                        let l = shade_point(*k as usize);
+                        let b = self.board_bounce.as_ref().map_or([0.0; 3], |b| b.at(*k as usize, &cell_radiance));
                         for c in 0..3 {
-                            px[c] += weight * (l[c] + r[c] * room[c]);
+                            px[c] += weight * (l[c] + b[c]);
                         }
                     }
                     Term::Room => {

@@ -697,3 +697,24 @@ fn the_room_needs_a_path_of_depth_two_and_a_lab_s_reflectance() {
     w.light_paths.room = Some(RoomBounce { reflectance_rel: 0.05, area_m2: 0.0 });
     assert_eq!(field_of(w.validate().unwrap_err()), "light_paths.room.area_m2");
 }
+
+#[test]
+fn the_board_lights_the_object_from_below_and_its_cells_converge() {
+    let c = crate::rig::checks::board_bounce_check(&RigRenderOptions::default()).unwrap();
+    eprintln!("{c:?}");
+    assert!(c.pixels > 200, "{c:?}");
+    assert!(c.board_bounce_rel_error < crate::rig::checks::BOARD_BOUNCE_BOUND_REL, "{c:?}");
+    // A white board under the object: a visible share of its light, not most of it.
+    assert!(c.board_bounce_share > 0.01 && c.board_bounce_share < 0.5, "{c:?}");
+}
+
+#[test]
+fn the_board_bounce_needs_a_board_and_a_path_of_depth_two() {
+    let mut w = crate::rig::checks::board_world(true).unwrap();
+    assert!(w.validate().is_ok());
+    w.light_paths.path_depth = 1;
+    assert!(field_of(w.validate().unwrap_err()).contains("path_depth"));
+    w.light_paths.path_depth = 2;
+    w.board = None;
+    assert_eq!(field_of(w.validate().unwrap_err()), "light_paths.board_bounce");
+}

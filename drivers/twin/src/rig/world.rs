@@ -210,8 +210,9 @@ pub struct BoardPlane {
 /// camera (and screen → mirror → camera); a corner screen's walls lighting each other
 /// (interwall.rs) add depths 2 … `path_depth` (screen → screen → … → surface); the
 /// room (room.rs) adds screen → room (→ room …) → surface, mirror or camera, with
-/// `path_depth − 1` room reflections. The object's own interreflection and the board's
-/// bounce are not modelled: `validate` refuses them when on.
+/// `path_depth − 1` room reflections; the board's bounce (board_bounce.rs) adds screen →
+/// board → surface. The object's own interreflection is not modelled: `validate`
+/// refuses it when on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LightPaths {
     pub corner_interreflection: bool,
@@ -400,8 +401,11 @@ impl RigWorld {
         if lp.object_interreflection {
             return Err(RigError::NotModelled("object_interreflection"));
         }
-        if lp.board_bounce {
-            return Err(RigError::NotModelled("board_bounce"));
+        if lp.board_bounce && self.board.is_none() {
+            return Err(invalid("light_paths.board_bounce", "on", "the board's bounce needs a board"));
+        }
+        if lp.board_bounce && lp.path_depth < 2 {
+            return Err(invalid("light_paths.path_depth", lp.path_depth, "screen → board → object is a path of depth 2: board_bounce needs path_depth ≥ 2"));
         }
         if let Some(room) = &lp.room {
             if !(0.0..=0.95).contains(&room.reflectance_rel) {

@@ -21,7 +21,22 @@ pub struct SceneJson {
     pub projector: ProjectorJson,
     pub cameras: Vec<CameraJson>,
     pub mirror_sphere: Option<SphereJson>,
+    /// The tracking board under the object (absent in exports made before it was).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub board: Option<BoardJson>,
     pub light_paths: LightPaths,
+}
+
+/// The tracking board as the twin renders it: a Lambertian rectangle in its own plane
+/// (`z` its normal, the object on its `+z` side), placed in the board frame B.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoardJson {
+    /// `board_from_plane`, 4 × 4 rows.
+    pub board_from_plane: [[f64; 4]; 4],
+    pub half_width_m: f64,
+    pub half_height_m: f64,
+    pub material: String,
 }
 
 /// A file beside scene.json: its path relative to the folder, and its bytes' hash.

@@ -111,6 +111,27 @@ pub fn export_scene(dir: &Path, input: &SceneInput) -> Result<SceneJson, ExportE
             texture_scale_m: Some(spec.screen.texture_scale_m),
         },
     ];
+    // The board: a uniform Lambertian plate (the tags' cells are not drawn).
+    let [board_half_width_m, board_half_height_m] = spec.board.half_extents_m();
+    materials.push(MaterialJson {
+        name: "board".into(),
+        model: "lambertian".into(),
+        formula_reference: "docs/scene-export.md".into(),
+        formula: "f = albedo / pi".into(),
+        albedo: Some([spec.board.albedo_fraction; 3]),
+        f0: None,
+        alpha: None,
+        ior_n: None,
+        ior_k: None,
+        texture_amplitude: None,
+        texture_scale_m: None,
+    });
+    let board = Some(BoardJson {
+        board_from_plane: rows4(&spec.board.board_from_grid()),
+        half_width_m: board_half_width_m,
+        half_height_m: board_half_height_m,
+        material: "board".into(),
+    });
     let mirror_sphere = spec.sphere.as_ref().map(|s| {
         let (model, formula, f0, n, k) = match s.reflectance() {
             Some(SphereMaterial::ChromeConductor { n, k }) => {
@@ -218,6 +239,7 @@ centre_m + ((col + 0.5)/W - 0.5) width_m x_axis + (0.5 - (row + 0.5)/H) height_m
         },
         cameras,
         mirror_sphere,
+        board,
         light_paths: spec.light_paths,
     };
     let json_path = dir.join("scene.json");

@@ -23,6 +23,11 @@ pub struct BoardSpec {
     pub first_tag_id: u32,
     pub position_m: [f64; 3],
     pub rotation_xyz_deg: [f64; 3],
+    /// The white border around the tag grid, each side.
+    pub margin_m: f64,
+    /// The board's mean diffuse albedo (white card and black tag cells together): what
+    /// the twin's camera frames show of it, and what it reflects onto the object.
+    pub albedo_fraction: f64,
 }
 
 impl Default for BoardSpec {
@@ -36,11 +41,19 @@ impl Default for BoardSpec {
             first_tag_id: 0,
             position_m: [0.0, 0.0, 0.0],
             rotation_xyz_deg: [0.0; 3],
+            margin_m: 0.01,
+            albedo_fraction: 0.6,
         }
     }
 }
 
 impl BoardSpec {
+    /// Half the board's width and height (tag grid plus margin), in its plane.
+    pub fn half_extents_m(&self) -> [f64; 2] {
+        let extent = |count: u32| count as f64 * self.tag_size_m + count.saturating_sub(1) as f64 * self.tag_gap_m;
+        [extent(self.tag_cols) / 2.0 + self.margin_m, extent(self.tag_rows) / 2.0 + self.margin_m]
+    }
+
     pub fn board_from_grid(&self) -> Isometry3<f64> {
         let [x, y, z] = self.position_m;
         Isometry3::from_parts(

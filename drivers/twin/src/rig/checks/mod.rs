@@ -1,6 +1,7 @@
 //! The rig renderer's figures: each a public function returning the measured value with
 //! its bound, and a unit test asserting it (tests.rs).
 
+mod board;
 mod form_factor;
 mod interwall;
 mod mirror;
@@ -8,6 +9,7 @@ mod reference;
 mod room;
 mod timing;
 
+pub use board::{board_bounce_check, board_world, BoardBounceCheck, BOARD_BOUNCE_BOUND_REL};
 pub use form_factor::{form_factor_check, polygon_irradiance, FormFactorCheck, FORM_FACTOR_BOUND_REL};
 pub use interwall::{corner_world, interwall_check, InterwallCheck, INTERWALL_BOUND_REL};
 pub use mirror::{mirror_reflection_check, specular_point, MirrorCheck, MIRROR_FLUX_BOUND_REL, MIRROR_POSITION_BOUND_PX};
