@@ -21,6 +21,10 @@ use vilcap_multiplex::{candidate_designs, choose, CandidateOptions, DesignKind, 
 
 /// Expected electrons of the brightest sample at most this share of the full well.
 const FULL_WELL_FILL_FRACTION: f64 = 0.8;
+/// Bounds the c-optimal search at a pose: each of its evaluations is a prediction, about
+/// `frames · unknowns²` multiply-adds, so a large grid searches less rather than stall
+/// the rig (the plans above use the search's own limits: 16 frames × 12 unknowns).
+const EXCHANGE_WORK_PER_POSE: f64 = 2e9;
 
 /// One pose's design, by frame slot.
 #[derive(Debug, Clone)]
@@ -92,7 +96,9 @@ impl Session {
             })
             .collect();
         let target = HdrTarget::new(space, &vec![1.0; m.region_count()]).and_then(|t| t.with_empty_unknowns(empty)).map_err(|e| StepError::Data(e.to_string()))?;
-        let options = CandidateOptions::new(m.frames, m.min_black_frames);
+        let mut options = CandidateOptions::new(m.frames, m.min_black_frames);
+        let work_per_evaluation = (m.frames * space.unknown_count() * space.unknown_count()) as f64;
+        options.exchange.max_evaluations = ((EXCHANGE_WORK_PER_POSE / work_per_evaluation) as usize).clamp(100, options.exchange.max_evaluations);
         let candidates = candidate_designs(&target, &noise, &samples, &options).map_err(|e| StepError::Data(format!("multiplexing designs: {e}")))?;
         let named = m.design.as_deref().and_then(DesignKind::from_slug);
         let pool: Vec<_> = match named {
