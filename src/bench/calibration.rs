@@ -250,6 +250,7 @@ pub fn figures(accuracy: bool, timing: bool) -> Result<Vec<Figure>, String> {
     out.extend(crate::bench::calibration_kinematics::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_registration::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_colour::figures(accuracy, timing)?);
+    out.extend(crate::bench::calibration_chart::figures(accuracy)?);
     out.extend(crate::bench::calibration_screen::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_sphere::figures(accuracy, timing)?);
     out.extend(crate::bench::calibration_chain::figures(accuracy, timing)?);

@@ -71,6 +71,53 @@ pub struct BoardCameraModel {
     pub white_photons_per_sec: f64,
 }
 
+impl BoardCameraModel {
+    /// The rig's camera `camera` as the twin simulates it (its `[[cameras]]` size and
+    /// exposure range, the `[simulation]` sensor, the `[world.cameras.<name>]` lens, PSF
+    /// and vignetting), exposed `exposure_secs` (clamped to the camera's range) with
+    /// white paper (`white_reflectance`) at the image centre at `white_fraction` of the
+    /// camera's capacity.
+    pub fn from_rig(rig: &vilcap_scene::LoadedRig, camera: &str, exposure_secs: f64, white_reflectance: f64, white_fraction: f64) -> Result<BoardCameraModel, String> {
+        let file = &rig.rig;
+        let index = file.cameras.iter().position(|c| c.name == camera).ok_or_else(|| format!("rig {} has no camera `{camera}`", file.name))?;
+        let spec = &file.cameras[index];
+        let physics = file.simulation.as_ref().ok_or_else(|| format!("rig {}: no [simulation], so the twin has no sensor for camera `{camera}`", file.name))?;
+        let sensor = vilcap_twin::devices::TwinCameraConfig::from_rig(spec, physics, index, 0)?.sensor;
+        let optics = rig
+            .world
+            .as_ref()
+            .and_then(|w| w.spec.cameras.get(&spec.name))
+            .ok_or_else(|| format!("rig {}: no [world.cameras.{camera}], so the twin has no lens to show a target through", file.name))?;
+        let (w, h) = (spec.width_px, spec.height_px);
+        let k = optics.intrinsics(w, h);
+        // The rig file's pixel centres are at integer + ½, OpenCV's (and the calibration's) at integers.
+        let intrinsics = CameraIntrinsics {
+            format_version: vilcap_scene::calibration::INTRINSICS_FORMAT_VERSION,
+            image_width_px: w,
+            image_height_px: h,
+            fx_px: k.fx_px,
+            fy_px: k.fy_px,
+            cx_px: k.cx_px - 0.5,
+            cy_px: k.cy_px - 0.5,
+            distortion_model: vilcap_scene::calibration::DistortionModel::PlumbBob,
+            distortion_coefficients: optics.distortion().to_vec(),
+            camera_from_world: vilcap_scene::calibration::Pose::IDENTITY,
+        };
+        let exposure_secs = exposure_secs.clamp(spec.exposure_min_secs, spec.exposure_max_secs);
+        let adc = (f64::from(sensor.saturation_counts()) - sensor.pedestal_counts) * sensor.effective_electrons_per_count();
+        let capacity_electrons = sensor.full_well_electrons.min(adc);
+        let white_photons_per_sec = white_fraction * capacity_electrons / (sensor.quantum_efficiency * exposure_secs * white_reflectance);
+        Ok(BoardCameraModel {
+            intrinsics,
+            sensor,
+            psf_sigma_px: optics.psf_sigma_px,
+            vignetting_at_corner: optics.vignetting_corner_fraction,
+            exposure_secs,
+            white_photons_per_sec,
+        })
+    }
+}
+
 /// A [`BoardCameraModel`] ready to render: its lens solved, the board's print as a texture.
 struct ModelCamera {
     intrinsics: CameraIntrinsics,

@@ -2,6 +2,7 @@
 
 pub mod calibration;
 pub mod calibration_chain;
+pub mod calibration_chart;
 pub mod calibration_colour;
 pub mod calibration_flat;
 pub mod calibration_kinematics;

@@ -159,6 +159,7 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
             path_depth: lp.path_depth,
             ..LightPaths::default()
         },
+        camera_from_probe: spec.camera_from_probe_rel,
     };
     rig_world.validate().map_err(|source| TwinWorldError::Renderer { rig: name.clone(), source })?;
     Ok(rig_world)

@@ -25,6 +25,7 @@ pub fn look(step: StepId, ctx: &StepContext, k: usize) -> Result<Look, String> {
         StepId::Sphere | StepId::ScreenFlatField => Look::Frame(super::steps_rig::look_sphere(ctx, k)?),
         StepId::PlanarScreen => Look::Frame(super::steps_rig::look_planar_screen(ctx, k)?),
         StepId::ProjectorColour => Look::Frame(super::steps_camera::look_projector_colour(ctx, k)?),
+        StepId::ColourTransform => Look::Frame(super::steps_colour_chart::look_colour_chart(ctx, k)?),
         StepId::Kinematics => Look::Frame(super::steps_rig::look_kinematics(ctx, k)?),
         StepId::Registration => Look::Nothing("the registration's data come from the scanner, not a camera"),
     })

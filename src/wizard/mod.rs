@@ -10,6 +10,7 @@ pub mod save;
 pub mod session;
 pub mod step;
 pub mod steps_camera;
+pub mod steps_colour_chart;
 pub mod steps_file;
 pub mod steps_response;
 pub mod steps_rig;
@@ -44,6 +45,7 @@ pub fn run_step(id: StepId, ctx: &StepContext) -> Result<StepOutcome, String> {
         StepId::Dark => steps_camera::dark(ctx),
         StepId::CameraFlatField => steps_camera::camera_flat_field(ctx),
         StepId::ProjectorColour => steps_camera::projector_colour(ctx),
+        StepId::ColourTransform => steps_colour_chart::colour_transform(ctx),
         StepId::PlanarScreen => steps_rig::planar_screen(ctx),
         StepId::Sphere => steps_rig::sphere(ctx),
         StepId::ScreenFlatField => steps_screen_flat::screen_flat_field(ctx),

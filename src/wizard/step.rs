@@ -13,7 +13,8 @@ use vilcap_scene::LoadedRig;
 
 /// The steps in the order the wizard takes them (seed §5.2: the camera first, then the
 /// screen's geometry and the sphere, the screen's flat field from the sphere, the
-/// projector's colour (which divides by that flat field), the unit, then the object).
+/// projector's colour (which divides by that flat field), the camera's colour against
+/// the probe's (a chart), the unit, then the object).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum StepId {
     Intrinsics,
@@ -25,11 +26,12 @@ pub enum StepId {
     Sphere,
     ScreenFlatField,
     ProjectorColour,
+    ColourTransform,
     Kinematics,
     Registration,
 }
 
-pub const ALL_STEPS: [StepId; 11] = [
+pub const ALL_STEPS: [StepId; 12] = [
     StepId::Intrinsics,
     StepId::PhotonTransfer,
     StepId::CameraResponse,
@@ -39,6 +41,7 @@ pub const ALL_STEPS: [StepId; 11] = [
     StepId::Sphere,
     StepId::ScreenFlatField,
     StepId::ProjectorColour,
+    StepId::ColourTransform,
     StepId::Kinematics,
     StepId::Registration,
 ];
@@ -53,6 +56,7 @@ impl StepId {
             StepId::Dark => "dark",
             StepId::CameraFlatField => "camera-flat-field",
             StepId::ProjectorColour => "projector-colour",
+            StepId::ColourTransform => "colour-transform",
             StepId::PlanarScreen => "planar-screen",
             StepId::Sphere => "sphere",
             StepId::ScreenFlatField => "screen-flat-field",
@@ -89,6 +93,7 @@ impl StepId {
             StepId::Sphere => &[],
             StepId::ScreenFlatField => &[],
             StepId::ProjectorColour => &[p!("frames_per_patch", FRAMES_PER_PATCH, 1), p!("black_frames", BLACK_FRAMES, 1), p!("ramp_stride", 1, 1)],
+            StepId::ColourTransform => &[p!("lit_frames", 4, 1), p!("capped_frames", 4, 1)],
             StepId::Kinematics => &[p!("poses", KINEMATICS_DEFAULT_POSES, MIN_KINEMATICS_POSES)],
             StepId::Registration => &[p!("board_points", BOARD_POINTS, 0), p!("marked_points", 0, 0)],
         }
@@ -122,6 +127,7 @@ impl StepId {
             StepId::PlanarScreen => "Lay the tracking board on the pan/tilt unit and tape a printed tag sheet (`targets/sheet.svg`) on each screen plane; the projector shows its own tags.",
             StepId::Sphere => "Put the mirrored sphere on the board at the object's place; the projector shows blocks of a 9 x 9 grid, coded over frames.",
             StepId::ScreenFlatField => "Leave the mirrored sphere where it is; the projector shows blocks of white one group at a time, and the camera reads each block's reflection.",
+            StepId::ColourTransform => "Hold the colour chart on its tag mount (`targets/chart-mount.svg`, the 24-patch ColorChecker fixed in the band between tags 200-203, its dark-skin patch at the top left) square to the camera at about 0.5 m, filling the image's centre, lit evenly by the reference lamp; the wizard shoots it through the red, green and blue filters, then with the lens capped.",
             StepId::Kinematics => "Put the tracking board on the pan/tilt unit; the wizard moves the unit through its range and tracks the board at each pose.",
             StepId::Registration => "Put the object on the board and scan it with the board in view (or mark at least four points on both).",
         }
@@ -230,7 +236,12 @@ pub fn camera_entry<'s>(set: &'s mut CalibrationSet, name: &str) -> &'s mut Came
 /// The boards the steps ask a person to print: the intrinsics board and the planar
 /// screen's sheet (the bench's own boards, so the twin and the print agree).
 pub fn printed_boards() -> Vec<(&'static str, vilcap_apriltag::Board)> {
-    vec![("board-6x5", crate::bench::calibration_views::board()), ("sheet", crate::bench::calibration_screen::sheet_board())]
+    vec![
+        ("board-6x5", crate::bench::calibration_views::board()),
+        ("sheet", crate::bench::calibration_screen::sheet_board()),
+        // The colour chart's mount: its four tags; the chart goes in the band between the rows.
+        ("chart-mount", vilcap_calibrate::ColourChart::classic().board),
+    ]
 }
 
 #[cfg(test)]

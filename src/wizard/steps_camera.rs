@@ -17,7 +17,7 @@ use crate::bench::figure::{Bound, Figure, Kind};
 use std::collections::BTreeMap;
 use vilcap_apriltag::twin_board::WHITE_REFLECTANCE;
 use vilcap_calibrate::{MIN_LINEAR_LEVELS, MIN_RAMP_SAMPLES};
-use vilcap_scene::calibration::{condition_number, BlackLevel, CameraIntrinsics, DistortionModel, FlatField, Pose, INTRINSICS_FORMAT_VERSION};
+use vilcap_scene::calibration::{condition_number, BlackLevel, FlatField};
 use vilcap_scene::world::CameraOptics;
 use vilcap_scene::CameraSpec;
 use vilcap_twin::sensor::{radial_flat_field, SensorModel};
@@ -123,34 +123,7 @@ fn median(values: &[f64]) -> f64 {
 
 /// The board before the rig camera's lens and sensor, as the intrinsics step sees it.
 pub(super) fn board_scene(ctx: &StepContext) -> Result<CalibrationScene, String> {
-    let cam = twin_camera(ctx)?;
-    let optics =
-        cam.optics.ok_or_else(|| format!("rig {}: no [world.cameras.{}], so the twin has no lens to show the board through", ctx.rig.rig.name, ctx.camera))?;
-    let (w, h) = cam.size();
-    let k = optics.intrinsics(w, h);
-    // The rig file's pixel centres are at integer + ½, OpenCV's (and the calibration's) at integers.
-    let truth = CameraIntrinsics {
-        format_version: INTRINSICS_FORMAT_VERSION,
-        image_width_px: w,
-        image_height_px: h,
-        fx_px: k.fx_px,
-        fy_px: k.fy_px,
-        cx_px: k.cx_px - 0.5,
-        cy_px: k.cy_px - 0.5,
-        distortion_model: DistortionModel::PlumbBob,
-        distortion_coefficients: optics.distortion().to_vec(),
-        camera_from_world: Pose::IDENTITY,
-    };
-    let exposure_secs = cam.clamp_exposure(BOARD_EXPOSURE_SECS);
-    let white_photons_per_sec = BOARD_WHITE_FRACTION * cam.capacity_electrons() / (cam.sensor.quantum_efficiency * exposure_secs * WHITE_REFLECTANCE);
-    let model = BoardCameraModel {
-        intrinsics: truth,
-        sensor: cam.sensor.clone(),
-        psf_sigma_px: optics.psf_sigma_px,
-        vignetting_at_corner: optics.vignetting_corner_fraction,
-        exposure_secs,
-        white_photons_per_sec,
-    };
+    let model = BoardCameraModel::from_rig(ctx.rig, ctx.camera, BOARD_EXPOSURE_SECS, WHITE_REFLECTANCE, BOARD_WHITE_FRACTION)?;
     CalibrationScene::with_camera(&model, ctx.step_seed(StepId::Intrinsics), ctx.threads)
 }
 

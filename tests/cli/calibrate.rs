@@ -75,10 +75,11 @@ fn assert_complete_and_accepted(tmp: &Path, root: &Path) -> CalibrationSet {
         ("flat_field", cam.flat_field.is_some()),
         ("mixing", cam.mixing.is_some()),
         ("black_level", cam.black_level.is_some()),
+        ("colour", cam.colour.is_some()),
     ] {
         assert!(there, "cam0 has no {table}");
     }
-    for step in ["intrinsics", "photon_transfer", "camera_response", "dark", "camera_flat_field", "planar_screen", "sphere", "screen_flat_field", "projector_colour", "kinematics", "registration"] {
+    for step in ["intrinsics", "photon_transfer", "camera_response", "dark", "camera_flat_field", "planar_screen", "sphere", "screen_flat_field", "projector_colour", "colour_transform", "kinematics", "registration"] {
         assert!(p.residuals.keys().any(|k| k.starts_with(&format!("{step}."))), "no residuals from {step}: {:?}", p.residuals);
     }
     // The previous (placeholder) calibration is kept under its hash.
@@ -102,7 +103,7 @@ fn the_wizard_runs_unattended_from_a_steps_file_and_a_dry_run_accepts_its_calibr
     let out = vilcap_cmd_in(&tmp.path().join("runs"), &root, &["calibrate", "twin", "--non-interactive", "--steps", steps.to_str().unwrap()]).output().unwrap();
     let said = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{said}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(said.contains("[11/11] registration") && said.contains("saved "), "{said}");
+    assert!(said.contains("[12/12] registration") && said.contains("saved "), "{said}");
     // Only the hash line of the rig file changed.
     let after = std::fs::read_to_string(root.join("twin/rig.toml")).unwrap();
     let differ: Vec<(&str, &str)> = before.lines().zip(after.lines()).filter(|(a, b)| a != b).collect();
@@ -219,18 +220,18 @@ fn the_wizard_driven_through_a_terminal_with_one_redo_saves_a_calibration_a_dry_
     cmd.arg("--calibration-root").arg(&root).args(["calibrate", "twin", "--steps"]).arg(&steps).env_remove("VILCAP_CRASH_AT");
     let (mut term, mut child) = Terminal::spawn(cmd);
     // A live look at the board first, then the step.
-    term.expect_then("[1/11] intrinsics", "p");
+    term.expect_then("[1/12] intrinsics", "p");
     term.expect_then("camera preview (the board now (view 0)", "");
     // The first step is redone once, then accepted; the rest accepted as they come.
     term.expect_then("to accept, r to redo", "r");
     term.expect("measuring (attempt 2)");
     term.expect_then("to accept, r to redo", "a");
-    for (i, step) in ["photon-transfer", "camera-response", "dark", "camera-flat-field", "planar-screen", "sphere", "screen-flat-field", "projector-colour", "kinematics", "registration"].iter().enumerate() {
+    for (i, step) in ["photon-transfer", "camera-response", "dark", "camera-flat-field", "planar-screen", "sphere", "screen-flat-field", "projector-colour", "colour-transform", "kinematics", "registration"].iter().enumerate() {
         if *step == "sphere" {
-            term.expect_then(&format!("[{}/11] {step}", i + 2), "p");
+            term.expect_then(&format!("[{}/12] {step}", i + 2), "p");
             term.expect_then("camera preview (the mirrored sphere now", "");
         } else {
-            term.expect_then(&format!("[{}/11] {step}", i + 2), "");
+            term.expect_then(&format!("[{}/12] {step}", i + 2), "");
         }
         term.expect_then("to accept, r to redo", "");
     }

@@ -5,7 +5,9 @@
 //! The rig is the lab default with the projector at 256 × 192 (same field of view and
 //! pose; the compositor runs at that size, so nothing is box-filtered) and one close-up
 //! camera where the lab's cam0 stands, with a long lens (about 2.7 × 10⁴ object pixels).
-//! The probe is the built-in sky (`default_sky_probe`, R_env = I); at the bench's pose
+//! The probe is the built-in sky (`default_sky_probe`, R_env = I), seen by the cameras
+//! through the twin rig's colour transform `C` (`CAMERA_FROM_PROBE`, in the truth the
+//! compositor is given, so the screen shows `S_l C Λ`); at the bench's pose
 //! its sun is off the screen, so the screen shows the smooth sky and nothing clips. A
 //! second, reported case turns the probe so the sun's centre is straight ahead on the
 //! screen: its 3 × 10⁴ is above the top level's 10³, and the clipping shows in the bias.
@@ -20,7 +22,7 @@
 //! `a_j = K (z − pedestal) / Δt_j`, weights `w_L = 10^L` and `−Σ_L 10^L / N_b` on each
 //! black frame (`Σw = 0`, so the black light and the dark current cancel), and
 //! `H = Σ_j w_j a_j / κ` in the renderer's radiance units: `S_l` is in those units
-//! (the truth at one count/s per unit), so `Σ_L 10^L (L_s,L − L_black) = S_l · value`,
+//! (the truth at one count/s per unit), so `Σ_L 10^L (L_s,L − L_black) = S_l · C · value`,
 //! the intended radiance that `ScreenRadiance::intended` renders.
 //!
 //! Predicted noise per pixel: `σ_H² = Σ_j w_j² (κ X_j Δt_j + I_dark Δt_j + σ_read² +
@@ -68,6 +70,9 @@ pub const MIN_IDEAL_OF_MEAN: f64 = 0.05;
 /// Black frames: `⌈10 (Σw)² / ‖w‖²⌉` (image-formation.md), within these.
 pub const BLACK_FRAMES: (usize, usize) = (2, 16);
 pub const SEED: u64 = 0x706F_7365;
+/// The cameras' RGB per unit of the probe's (the twin rig's `camera_from_probe_rel`):
+/// the compositor shows `S_l C Λ`, so the capture is judged against that.
+pub const CAMERA_FROM_PROBE: [[f64; 3]; 3] = [[0.82, 0.15, 0.03], [0.07, 0.86, 0.07], [0.02, 0.16, 0.82]];
 
 /// The sizes a measurement runs at (the bench's, or a test's tiny one).
 #[derive(Debug, Clone, Copy)]
@@ -97,6 +102,7 @@ pub enum ScreenKind {
 fn world(scene: &PoseScene, lab_light: bool, screen: ScreenKind) -> Result<RigWorld, String> {
     let mut world = RigWorld::default();
     world.projector = RigWorld::default_projector(scene.projector_px.0, scene.projector_px.1).map_err(|e| e.to_string())?;
+    world.camera_from_probe = CAMERA_FROM_PROBE;
     let eye = match screen {
         ScreenKind::Flat => CAMERA_EYE_M,
         ScreenKind::Corner { walls_light_each_other } => {
@@ -116,6 +122,8 @@ fn world(scene: &PoseScene, lab_light: bool, screen: ScreenKind) -> Result<RigWo
 /// What the compositor believes: the twin's true calibration (flare and spreading
 /// are not in it), as `illumination_rig::lab_composer_inputs` builds it.
 struct Compositor {
+    /// `C` from the truth.
+    colour: vilcap_scene::calibration::ColourTransform,
     screen: ScreenPixels,
     setup: ComposeSetup,
     scales: Vec<f64>,
@@ -127,12 +135,13 @@ fn compositor(rig: &PreparedRig, range: LevelRange, probe_from_board: &Rotation3
     let geometry = truth.screen.as_ref().ok_or("the twin's truth has no screen")?;
     let response = truth.projector_response.as_ref().ok_or("the twin's truth has no projector response")?;
     let mixing = truth.cameras.first().and_then(|c| c.mixing.clone()).ok_or("the twin's truth has no mixing")?;
+    let colour = truth.cameras.first().and_then(|c| c.colour.clone()).ok_or("the twin's truth has no colour transform")?;
     let screen = ScreenPixels::from_calibration(geometry, truth.screen_flat_field.as_ref(), REGIONS).map_err(|e| e.to_string())?;
-    let scales = white_region_scales(&screen, &mixing, response, None).map_err(|e| e.to_string())?;
-    let setup = ComposeSetup::new(&mixing, response, None, &scales, range).map_err(|e| e.to_string())?;
+    let scales = white_region_scales(&screen, &mixing, response, Some(&colour)).map_err(|e| e.to_string())?;
+    let setup = ComposeSetup::new(&mixing, response, Some(&colour), &scales, range).map_err(|e| e.to_string())?;
     let o = rig.world().object.as_ref().map_or([0.0; 3], |o| o.reference_point_board_m);
     let pose = FramePose::new(&Isometry3::identity(), Point3::from(o), probe_from_board);
-    Ok(Compositor { screen, setup, scales, pose })
+    Ok(Compositor { colour, screen, setup, scales, pose })
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -181,9 +190,16 @@ fn prepare(scene: &PoseScene, mips: &ProbeMips, probe_from_board: &Rotation3<f64
         let drive_rgb = frame.rgb.chunks_exact(3).map(|p| [0, 1, 2].map(|k| f64::from(p[k]) / 255.0)).collect();
         drives.push((10f64.powi(level), DriveFrame::Image { width_px: w, height_px: h, drive_rgb }));
     }
-    // Rig-ideal: S_l · value on every pixel that shows the probe (C = identity).
+    // Rig-ideal: S_l · C · value on every pixel that shows the probe.
+    let m = &c.colour.camera_from_probe;
     let intended = (0..(w * h) as usize)
-        .map(|i| pixel_probe_value(i, &c.screen, &c.pose, mips, None).map_or([0.0; 3], |v| v.map(|x| c.scales[c.screen.region[i] as usize] * f64::from(x).max(0.0))))
+        .map(|i| {
+            pixel_probe_value(i, &c.screen, &c.pose, mips, None).map_or([0.0; 3], |v| {
+                let v = v.map(|x| f64::from(x).max(0.0));
+                let s = c.scales[c.screen.region[i] as usize];
+                [0, 1, 2].map(|r| s * (m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2]))
+            })
+        })
         .collect();
     let cache = rig.prepare_pose(0, &Isometry3::identity(), &RigRenderOptions::dry_run()).map_err(|e| e.to_string())?;
     let ideal = cache.render_frame(&rig.intended_radiance(intended).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;

@@ -21,7 +21,8 @@
 //! - [`fit_projector_colour`]: the projector's per-primary response `g` (a monotone
 //!   256-entry table that keeps the knee), the mixing `M` and the black light from
 //!   uniform patches measured in camera RGB, with the seed's quadratic beside it;
-//!   [`fit_camera_from_probe`] for `C`; [`drives_for_camera_light`], the compositor's
+//!   [`fit_camera_from_probe`] for `C`, from a colour chart on a tag mount through
+//!   [`measure_chart`] and [`fit_chart`]; [`drives_for_camera_light`], the compositor's
 //!   `g⁻¹ M⁻¹`, to check that requests come back.
 //! - [`fit_camera_flat_field`]: the camera's flat field `V(u)`, pixel by pixel, from
 //!   frames of a uniformly lit target and capped frames, with its own noise.
@@ -69,6 +70,7 @@ mod screen;
 mod sphere;
 
 pub use colour::{
+    colour_transform_error, fit_chart, measure_chart, srgb8_to_linear, ChartFit, ChartImages, ChartMeasurement, ColourChart, PatchReading,
     drives_for_camera_light, fit_camera_from_probe, fit_projector_colour, primaries_from_camera, ColourDrives, ColourFit, ColourResiduals, ColourSweep,
     PatchMeasurement, ProbeTransformFit, SeedQuadratic, MIN_RAMP_SAMPLES, RESIDUAL_FLOOR_REL,
 };

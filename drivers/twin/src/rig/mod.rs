@@ -97,7 +97,7 @@ pub use screen::{compute_footprints, reflectance_at, Footprint, ScreenFootprints
 pub use truth::TruthOptions;
 pub use world::{
     body_behind, knee_response, BoardPlane, BoxOccluder, Flare, LightPaths, MirrorSphere, MAX_PATH_DEPTH, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, RoomBounce, ScreenConfig,
-    ScreenPanel, ScreenReflectance, Spreading,
+    ScreenPanel, ScreenReflectance, Spreading, IDENTITY_COLOUR,
 };
 
 pub mod checks;

@@ -7,12 +7,14 @@
 //!   dense map of `s(p)` (the clipped footprint's centroid; NaN off the screen).
 //! - screen_flat_field: G(p). projector_response: g's table.
 //! - per camera: intrinsics, mixing M and black level L_black(p) (a map), in counts
-//!   per second = `counts_per_sec_per_radiance_rel` × the rig's relative radiance.
+//!   per second = `counts_per_sec_per_radiance_rel` × the rig's relative radiance;
+//!   the colour transform `C` (the world's `camera_from_probe`, unscaled: the region
+//!   scales absorb `C`'s scale).
 
 use nalgebra::{Matrix3, Vector3};
 use vilcap_scene::calibration::{
-    BlackLevel, CalibrationSet, CalibrationSource, CameraCalibration, FlatField, Fold, Mixing, Pose, Provenance, ScreenGeometry, ScreenPlane, SidecarMap,
-    BLACK_LEVEL_FORMAT_VERSION, MIXING_FORMAT_VERSION, SCREEN_FORMAT_VERSION,
+    BlackLevel, CalibrationSet, CalibrationSource, CameraCalibration, ColourTransform, FlatField, Fold, Mixing, Pose, Provenance, ScreenGeometry, ScreenPlane, SidecarMap,
+    BLACK_LEVEL_FORMAT_VERSION, COLOUR_FORMAT_VERSION, MIXING_FORMAT_VERSION, SCREEN_FORMAT_VERSION,
 };
 
 use super::error::{invalid, RigError};
@@ -110,6 +112,7 @@ impl PreparedRig {
                 let mut cal = CameraCalibration::named(&c.name);
                 cal.intrinsics = Some(c.pinhole.intrinsics());
                 cal.mixing = Some(Mixing { format_version: MIXING_FORMAT_VERSION, camera_from_projector: m });
+                cal.colour = Some(ColourTransform { format_version: COLOUR_FORMAT_VERSION, camera_from_probe: self.world.camera_from_probe });
                 cal.black_level = Some(BlackLevel { format_version: BLACK_LEVEL_FORMAT_VERSION, uniform_counts_per_sec_rgb: None, map: Some(black_map.clone()) });
                 cal
             })

@@ -254,7 +254,13 @@ pub struct RigWorld {
     pub mirror_sphere: Option<MirrorSphere>,
     pub board: Option<BoardPlane>,
     pub light_paths: LightPaths,
+    /// `C`: the cameras' RGB (the world's radiances are in it) per unit of the probe's
+    /// RGB. The twin's cameras share it; the true calibration's colour transform.
+    pub camera_from_probe: [[f64; 3]; 3],
 }
+
+/// The identity colour transform: a probe already in the cameras' RGB.
+pub const IDENTITY_COLOUR: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// The deepest path the twin renders (each wall-to-wall order is one more frame-sized pass).
 pub const MAX_PATH_DEPTH: u32 = 8;
@@ -398,6 +404,12 @@ impl RigWorld {
         if lp.corner_interreflection && lp.path_depth < 2 {
             return Err(invalid("light_paths.path_depth", lp.path_depth, "one wall lighting the other is a path of depth 2: corner_interreflection needs path_depth ≥ 2"));
         }
+        let c = nalgebra::Matrix3::from_fn(|r, k| self.camera_from_probe[r][k]);
+        if self.camera_from_probe.iter().flatten().any(|v| !(v.is_finite() && *v >= 0.0))
+            || !(vilcap_scene::calibration::condition_number(&c) <= vilcap_scene::calibration::MAX_CONDITION_NUMBER)
+        {
+            return Err(invalid("camera_from_probe", format!("{:?}", self.camera_from_probe), "entries must be finite and ≥ 0, the matrix not singular"));
+        }
         if lp.object_interreflection {
             return Err(RigError::NotModelled("object_interreflection"));
         }
@@ -447,6 +459,7 @@ impl Default for RigWorld {
             mirror_sphere: None,
             board: None,
             light_paths: LightPaths::default(),
+            camera_from_probe: IDENTITY_COLOUR,
         }
     }
 }

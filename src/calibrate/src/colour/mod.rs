@@ -16,15 +16,19 @@
 //!   violators), the table, the seed's quadratic.
 //! - `mixing.rs`: `M` by weighted least squares over every patch (single primaries and
 //!   mixtures), the additivity residual, `C` from reference colours.
+//! - `chart.rs`: `C` from a colour chart on a tag mount: the chart's pose from its tags,
+//!   each patch read through the calibrated camera model, `C` fitted and normalised.
 //! - `inverse.rs`: camera light → primaries (`D⁻¹ M⁻¹`) → drives (`ĝ⁻¹`), as the shader.
 
 // `!(x > 0.0)` refuses NaN along with the out-of-range values (as the scene crate does).
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod chart;
 mod inverse;
 mod mixing;
 pub(crate) mod response;
 
+pub use chart::{colour_transform_error, fit_chart, measure_chart, srgb8_to_linear, ChartFit, ChartImages, ChartMeasurement, ColourChart, PatchReading};
 pub use inverse::{drives_for_camera_light, primaries_from_camera, ColourDrives};
 pub use mixing::{fit_camera_from_probe, ProbeTransformFit};
 pub use response::SeedQuadratic;

@@ -323,3 +323,45 @@ fn the_camera_from_probe_transform_is_fitted_from_reference_colours() {
     assert!(matches!(fit_camera_from_probe(&probe[..2], &camera[..2]), Err(CalibrateError::TooFewSamples { .. })));
     assert!(fit_camera_from_probe(&probe, &camera[..5]).is_err());
 }
+
+#[test]
+fn the_srgb_decoding_and_the_charts_layout_are_consistent() {
+    use crate::{srgb8_to_linear, ColourChart};
+    assert_eq!(srgb8_to_linear(0), 0.0);
+    assert!((srgb8_to_linear(255) - 1.0).abs() < 1e-12);
+    // 0.5 encoded is 0.214 linear; the curve is continuous at its joint (code 10 ≈ 0.0392).
+    assert!((srgb8_to_linear(128) - 0.2158605).abs() < 1e-6);
+    assert!((srgb8_to_linear(10) - 10.0 / 255.0 / 12.92).abs() < 1e-12);
+    let chart = ColourChart::classic();
+    chart.board.validate().unwrap();
+    assert_eq!(chart.patch_count(), chart.reference_probe_rgb.len());
+    let [w, h] = chart.board.extent_m();
+    for i in 0..chart.patch_count() {
+        let q = chart.patch_corners_m(i, 1.0);
+        let centre = [(q[0].x + q[2].x) / 2.0, (q[0].y + q[2].y) / 2.0];
+        assert_eq!(chart.patch_at_m(centre[0], centre[1]), Some(i));
+        // Every patch lies on the body, clear of the tags' rows and inside the mount.
+        for p in &q {
+            assert!(chart.on_body_m(p.x, p.y) && p.x > 0.0 && p.x < w && p.y < h, "patch {i}: {p:?}");
+        }
+    }
+    // The black between two patches is no patch.
+    let q0 = chart.patch_corners_m(0, 1.0);
+    assert_eq!(chart.patch_at_m(q0[1].x + 0.004, (q0[1].y + q0[2].y) / 2.0), None);
+    // The white patch is brighter than the black one, in every channel.
+    assert!((0..3).all(|c| chart.reference_probe_rgb[18][c] > 10.0 * chart.reference_probe_rgb[23][c]));
+}
+
+#[test]
+fn a_chart_without_its_tags_or_with_wrong_images_is_refused() {
+    use crate::{measure_chart, ChartImages, ColourChart};
+    let chart = ColourChart::classic();
+    let k = vilcap_apriltag::twin_board::pose_camera_intrinsics();
+    let n = (k.image_width_px * k.image_height_px) as usize;
+    let plane = vec![1.0; n];
+    let images = ChartImages { width_px: k.image_width_px, height_px: k.image_height_px, rgb: [&plane, &plane, &plane] };
+    assert!(matches!(measure_chart(&chart, &k, &[], &images), Err(CalibrateError::TooFewSamples { .. })));
+    let short = vec![1.0; n - 1];
+    let bad = ChartImages { rgb: [&plane, &short, &plane], ..images };
+    assert!(matches!(measure_chart(&chart, &k, &[], &bad), Err(CalibrateError::InvalidInput { ref input, .. }) if input == "images.rgb[1]"));
+}

@@ -81,6 +81,15 @@ pub struct ProbeJson {
     pub r_env_probe_from_board: [[f64; 3]; 3],
     pub r_env_formula: String,
     pub spin_rad: f64,
+    /// `C`: the cameras' RGB (the export's radiance) per unit of the probe's RGB, rows;
+    /// a renderer lights the object by `C Λ` for probe value `Λ`. Absent in older
+    /// exports: the identity.
+    #[serde(default = "identity3")]
+    pub camera_from_probe: [[f64; 3]; 3],
+}
+
+fn identity3() -> [[f64; 3]; 3] {
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -79,6 +79,8 @@ fn an_export_reads_back_field_for_field_and_its_files_hash_as_stated() {
     // The numbers a renderer needs.
     let spec = &world.spec;
     assert_eq!((back.probe.width_px, back.probe.height_px, back.probe.spin_rad), (16, 8, 0.3));
+    assert_eq!(back.probe.camera_from_probe, world.spec.camera_from_probe_rel);
+    assert_ne!(back.probe.camera_from_probe[0][1], 0.0, "the twin rig's C is not diagonal");
     let r = env.probe_from_board();
     assert_eq!(back.probe.r_env_probe_from_board[0][1], r.matrix()[(0, 1)]);
     assert!(back.probe.convention.contains("u = 0.5 along +x"));

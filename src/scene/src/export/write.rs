@@ -209,6 +209,7 @@ pub fn export_scene(dir: &Path, input: &SceneInput) -> Result<SceneJson, ExportE
             r_env_probe_from_board: rows3(&input.env.probe_from_board()),
             r_env_formula: R_ENV.into(),
             spin_rad: input.env.spin_rad(),
+            camera_from_probe: input.world.spec.camera_from_probe_rel,
         },
         materials,
         object: ObjectJson {

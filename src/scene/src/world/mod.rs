@@ -56,6 +56,10 @@ fn full_brightness() -> f64 {
     1.0
 }
 
+fn identity_colour() -> [[f64; 3]; 3] {
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+}
+
 /// `[world]` and its tables.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -69,6 +73,14 @@ pub struct WorldSpec {
     /// The share of its full brightness the lamp gives at the start of the run.
     #[serde(default = "full_brightness")]
     pub lamp_warmup_start_fraction: f64,
+    /// `C`: the twin cameras' RGB per unit of the probe's RGB (rows are camera
+    /// channels). The twin's cameras share one colour response and its world's
+    /// radiances are in their RGB; a probe (linear, sRGB primaries, as light probes are
+    /// published) is seen through `C`, so the object under probe value `Λ` is lit by
+    /// `C Λ` and a chart patch of probe colour `v` looks `C v`. Identity when absent.
+    /// Entries ≥ 0 (no probe colour may look negative), not singular.
+    #[serde(default = "identity_colour")]
+    pub camera_from_probe_rel: [[f64; 3]; 3],
     pub screen: ScreenSpec,
     pub projector: ProjectorPhysics,
     /// Optics per camera, keyed by the camera's `name` in `[[cameras]]`; every rig

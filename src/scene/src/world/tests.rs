@@ -59,9 +59,9 @@ fn the_twin_and_sim_rigs_load_with_their_worlds() {
 fn the_world_is_strict_about_keys_and_units() {
     let e = parse(&edit("brdf = \"lambertian\"", "brdf = \"lambertian\"\ncolour = 1")).unwrap_err();
     assert_eq!(e.kind, K::UnknownKey);
-    assert!(e.to_string().starts_with("twin/rig.toml:70:1: colour: unknown key `colour`; expected one of shape,"), "{e}");
+    assert!(e.to_string().starts_with("twin/rig.toml:73:1: colour: unknown key `colour`; expected one of shape,"), "{e}");
     let e = parse(&edit("reflectance_fraction = [0.85, 0.85, 0.85]", "reflectance = [0.85, 0.85, 0.85]")).unwrap_err();
-    assert_eq!(e.to_string(), "twin/rig.toml:66:1: reflectance: `reflectance` has no unit; write `reflectance_fraction` [unit]");
+    assert_eq!(e.to_string(), "twin/rig.toml:69:1: reflectance: `reflectance` has no unit; write `reflectance_fraction` [unit]");
 }
 
 #[test]
@@ -69,7 +69,7 @@ fn refuses_the_object_inside_the_projector_beam() {
     let text = edit("position_m = [0.0, -0.3, 0.96]\nforward = [0.0, 1.3, -0.9]", "position_m = [0.0, -0.5, 0.06]\nforward = [0.0, 1.0, 0.0]");
     assert_eq!(
         message(resolve(&text, None)),
-        "twin/rig.toml:126:1: world.object.position_m: at pan -151.0°, tilt -46.0° the object's bounding sphere (centre [0.035, -0.063, 0.020] m in the rig frame, radius 0.050 m) is inside the projector's beam to the screen: it would shadow the screen [contradiction]"
+        "twin/rig.toml:129:1: world.object.position_m: at pan -151.0°, tilt -46.0° the object's bounding sphere (centre [0.035, -0.063, 0.020] m in the rig frame, radius 0.050 m) is inside the projector's beam to the screen: it would shadow the screen [contradiction]"
     );
 }
 
@@ -85,14 +85,14 @@ fn refuses_a_camera_inside_the_object() {
 #[test]
 fn refuses_a_negative_black_level_and_a_negative_reflectance() {
     let e = parse(&edit("black_level_fraction = 0.001", "black_level_fraction = -0.01")).unwrap_err();
-    assert_eq!(e.to_string(), "twin/rig.toml:82:1: world.projector.black_level_fraction: -0.01 is negative; a physical quantity cannot be [invalid-value]");
+    assert_eq!(e.to_string(), "twin/rig.toml:85:1: world.projector.black_level_fraction: -0.01 is negative; a physical quantity cannot be [invalid-value]");
     let e = parse(&edit("reflectance_fraction = [0.85, 0.85, 0.85]", "reflectance_fraction = [0.85, -0.1, 0.85]")).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "twin/rig.toml:66:1: world.screen.reflectance_fraction: component 1: -0.1 is negative; a physical quantity cannot be [invalid-value]"
+        "twin/rig.toml:69:1: world.screen.reflectance_fraction: component 1: -0.1 is negative; a physical quantity cannot be [invalid-value]"
     );
     let e = parse(&edit("spreading_width_m = 0.002", "spreading_width_m = -0.002")).unwrap_err();
-    assert_eq!(e.to_string(), "twin/rig.toml:70:1: world.screen.spreading_width_m: -0.002 is negative; a physical quantity cannot be [invalid-value]");
+    assert_eq!(e.to_string(), "twin/rig.toml:73:1: world.screen.spreading_width_m: -0.002 is negative; a physical quantity cannot be [invalid-value]");
 }
 
 #[test]
@@ -100,7 +100,7 @@ fn refuses_a_reflectance_above_one() {
     let e = parse(&edit("reflectance_fraction = [0.85, 0.85, 0.85]", "reflectance_fraction = [0.85, 0.85, 1.2]")).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "twin/rig.toml:66:1: world.screen.reflectance_fraction: component 2: 1.2 is above 1: a passive surface reflects at most the light it receives [invalid-value]"
+        "twin/rig.toml:69:1: world.screen.reflectance_fraction: component 2: 1.2 is above 1: a passive surface reflects at most the light it receives [invalid-value]"
     );
 }
 
@@ -110,7 +110,7 @@ fn refuses_a_missing_mesh_file_relative_to_the_rig_folder() {
     let text = edit("builtin = \"default-object\"", "mesh_file = \"meshes/bunny.obj\"");
     let e = resolve(&text, Some(dir.path())).unwrap_err();
     assert_eq!(e.kind, K::MissingFile);
-    assert_eq!(e.to_string().replace(&dir.path().display().to_string(), "DIR"), "twin/rig.toml:125:1: world.object.mesh_file: mesh file DIR/meshes/bunny.obj does not exist [missing-file]");
+    assert_eq!(e.to_string().replace(&dir.path().display().to_string(), "DIR"), "twin/rig.toml:128:1: world.object.mesh_file: mesh file DIR/meshes/bunny.obj does not exist [missing-file]");
     // Found relative to the folder once it is there.
     std::fs::create_dir(dir.path().join("meshes")).unwrap();
     let m = crate::mesh::builtin::uv_sphere(0.04, 16, 8);
@@ -131,8 +131,22 @@ fn refuses_a_mesh_that_fails_validation() {
     assert_eq!(e.kind, K::MissingKey, "the mesh fault's own category");
     assert_eq!(
         e.to_string().replace(&dir.path().display().to_string(), "DIR"),
-        "twin/rig.toml:125:1: world.object.mesh_file: mesh refused: DIR/cube.obj: the mesh has no texture coordinates, but surface maps are parameterised by UV; give a mesh with UVs (OBJ `vt`, PLY `u v`/`s t`) [missing-key]"
+        "twin/rig.toml:128:1: world.object.mesh_file: mesh refused: DIR/cube.obj: the mesh has no texture coordinates, but surface maps are parameterised by UV; give a mesh with UVs (OBJ `vt`, PLY `u v`/`s t`) [missing-key]"
     );
+}
+
+#[test]
+fn refuses_a_negative_or_singular_colour_transform_and_defaults_to_the_identity() {
+    let c = "camera_from_probe_rel = [[0.82, 0.15, 0.03], [0.07, 0.86, 0.07], [0.02, 0.16, 0.82]]";
+    let e = parse(&edit(c, "camera_from_probe_rel = [[0.82, 0.15, 0.03], [0.07, -0.1, 0.07], [0.02, 0.16, 0.82]]")).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "twin/rig.toml:59:1: world.camera_from_probe_rel: row 1, column 1: -0.1 is negative; a probe colour would look negative to the camera [invalid-value]"
+    );
+    let e = parse(&edit(c, "camera_from_probe_rel = [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]]")).unwrap_err();
+    assert!(e.to_string().contains("world.camera_from_probe_rel: the colour transform is singular"), "{e}");
+    let without = parse(&edit(c, "")).unwrap();
+    assert_eq!(without.world.unwrap().camera_from_probe_rel, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
 }
 
 #[test]
@@ -141,12 +155,12 @@ fn refuses_a_singular_mixing_matrix_and_accepts_a_diagonal_one() {
     let e = parse(&edit(m, "mixing_rel = [[1.0, 2.0, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 1.0]]")).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "twin/rig.toml:81:1: world.projector.mixing_rel: the mixing matrix is singular or nearly so (condition number inf > 1e6); the projector's drives need M⁻¹ [invalid-value]"
+        "twin/rig.toml:84:1: world.projector.mixing_rel: the mixing matrix is singular or nearly so (condition number inf > 1e6); the projector's drives need its inverse [invalid-value]"
     );
     let e = parse(&edit(m, "mixing_rel = [[1.0, -0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]")).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "twin/rig.toml:81:1: world.projector.mixing_rel: row 0, column 1: -0.1 is negative; a primary adds light to a channel, never removes it [invalid-value]"
+        "twin/rig.toml:84:1: world.projector.mixing_rel: row 0, column 1: -0.1 is negative; a primary adds light to a channel, never removes it [invalid-value]"
     );
     let rig = parse(&edit(m, "mixing_rel = [[1.0, 0.0, 0.0], [0.0, 0.9, 0.0], [0.0, 0.0, 0.8]]")).unwrap();
     assert_eq!(rig.world.unwrap().projector.mixing_rel[1][1], 0.9);
@@ -159,7 +173,7 @@ fn refuses_a_sphere_overlapping_the_object_and_accepts_one_beside_it() {
     let text = format!("{TWIN}{}", SPHERE.replace("0.09", "0.05"));
     assert_eq!(
         message(resolve(&text, None)),
-        "twin/rig.toml:169:1: world.sphere.centre_board_m: the mirrored sphere (radius 0.025 m) overlaps the object's bounding sphere (centre [0.000, 0.000, 0.050] m, radius 0.043 m, board frame): centres 0.054 m apart, less than 0.068 m [contradiction]"
+        "twin/rig.toml:172:1: world.sphere.centre_board_m: the mirrored sphere (radius 0.025 m) overlaps the object's bounding sphere (centre [0.000, 0.000, 0.050] m, radius 0.043 m, board frame): centres 0.054 m apart, less than 0.068 m [contradiction]"
     );
     let world = resolve(&format!("{TWIN}{SPHERE}"), None).unwrap();
     assert_eq!(world.spec.sphere.unwrap().reflectance(), Some(SphereMaterial::ChromeSchlick { f0: [0.55; 3] }));
@@ -168,21 +182,21 @@ fn refuses_a_sphere_overlapping_the_object_and_accepts_one_beside_it() {
 #[test]
 fn refuses_either_or_fields_given_twice_or_not_at_all() {
     let e = parse(&edit("throw_ratio_rel = 1.6", "throw_ratio_rel = 1.6\nfx_px = 1600.0")).unwrap_err();
-    assert_eq!(e.to_string(), "twin/rig.toml:78:1: world.projector.throw_ratio_rel: give fx_px and fy_px or throw_ratio_rel, not both [contradiction]");
+    assert_eq!(e.to_string(), "twin/rig.toml:81:1: world.projector.throw_ratio_rel: give fx_px and fy_px or throw_ratio_rel, not both [contradiction]");
     let e = parse(&edit("builtin = \"default-object\"", "builtin = \"teapot\"")).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "twin/rig.toml:125:1: world.object.builtin: `teapot` is not a built-in object; expected one of default-object, sphere, torus [invalid-value]"
+        "twin/rig.toml:128:1: world.object.builtin: `teapot` is not a built-in object; expected one of default-object, sphere, torus [invalid-value]"
     );
     let text = format!("{TWIN}{}", SPHERE.replace("f0_fraction = [0.55, 0.55, 0.55]", "n_rel = [2.9, 2.9, 2.9]"));
     // k_rel is absent: the error points at its table.
-    assert_eq!(parse(&text).unwrap_err().to_string(), "twin/rig.toml:168:1: world.sphere.k_rel: give both n_rel and k_rel [missing-key]");
+    assert_eq!(parse(&text).unwrap_err().to_string(), "twin/rig.toml:171:1: world.sphere.k_rel: give both n_rel and k_rel [missing-key]");
 }
 
 #[test]
 fn refuses_optics_for_an_unknown_camera_and_a_camera_without_optics() {
     let e = parse(&edit("[world.cameras.cam0]", "[world.cameras.cam1]")).unwrap_err();
-    assert_eq!(e.to_string(), "twin/rig.toml:87:1: world.cameras.cam1: camera `cam1` is not in [[cameras]] (it has cam0) [invalid-value]");
+    assert_eq!(e.to_string(), "twin/rig.toml:90:1: world.cameras.cam1: camera `cam1` is not in [[cameras]] (it has cam0) [invalid-value]");
     let second = TWIN.split("[simulation]").next().unwrap().split("[[cameras]]").nth(1).unwrap().replace("cam0", "cam1");
     let e = parse(&edit("[simulation]", &format!("[[cameras]]{second}[simulation]"))).unwrap_err();
     assert_eq!(e.to_string(), "twin/rig.toml:49:1: cameras[1].name: camera `cam1` has no [world.cameras.cam1] optics [missing-key]");

@@ -23,6 +23,7 @@ pub fn check_values(world: &WorldSpec, rig: &RigFile, text: &str, source: &str) 
     if !(world.lamp_warmup_start_fraction > 0.0 && world.lamp_warmup_start_fraction <= 1.0) {
         return Err(c.err(K::InvalidValue, "world", "lamp_warmup_start_fraction", format!("{} is not in (0, 1]", world.lamp_warmup_start_fraction)));
     }
+    colour_matrix(&c, "world", "camera_from_probe_rel", &world.camera_from_probe_rel, "a probe colour would look negative to the camera", "the colour transform")?;
     screen(&c, world)?;
     projector(&c, world)?;
     cameras(&c, world, rig)?;
@@ -128,20 +129,19 @@ fn projector(c: &Checker, w: &WorldSpec) -> Checked {
     }
     c.positive(t, "response_gamma_rel", &[p.response_gamma_rel])?;
     c.fraction(t, "response_knee_fraction", &[p.response_knee_fraction], "the knee is a drive value in [0, 1]")?;
-    mixing(c, t, &p.mixing_rel)?;
+    colour_matrix(c, t, "mixing_rel", &p.mixing_rel, "a primary adds light to a channel, never removes it", "the mixing matrix")?;
     c.fraction(t, "black_level_fraction", &[p.black_level_fraction], "a black frame is not brighter than a white one")?;
     c.fraction(t, "flare_fraction", &[p.flare_fraction], "flare is a share of the frame's own light")?;
     body_box(c, t, p.body_box_min_m, p.body_box_max_m)
 }
 
-/// `M` is inverted on the way to the projector: refuse a singular one (and negative
-/// entries: a primary cannot take light from a channel). Diagonal is allowed.
-fn mixing(c: &Checker, t: &str, rows: &[[f64; 3]; 3]) -> Checked {
-    let key = "mixing_rel";
+/// `M` and `C` are inverted on the way to the projector: refuse a singular one (and
+/// negative entries, `why_not_negative` says what they would mean). Diagonal is allowed.
+fn colour_matrix(c: &Checker, t: &str, key: &str, rows: &[[f64; 3]; 3], why_not_negative: &str, what: &str) -> Checked {
     for (r, row) in rows.iter().enumerate() {
         for (col, &v) in row.iter().enumerate() {
             if !v.is_finite() || v < 0.0 {
-                let why = if v.is_finite() { "is negative; a primary adds light to a channel, never removes it" } else { "is not a finite number" };
+                let why = if v.is_finite() { format!("is negative; {why_not_negative}") } else { "is not a finite number".to_string() };
                 return Err(c.err(K::InvalidValue, t, key, format!("row {r}, column {col}: {v} {why}")));
             }
         }
@@ -152,7 +152,7 @@ fn mixing(c: &Checker, t: &str, rows: &[[f64; 3]; 3]) -> Checked {
             K::InvalidValue,
             t,
             key,
-            format!("the mixing matrix is singular or nearly so (condition number {cond:e} > {MAX_CONDITION_NUMBER:e}); the projector's drives need M⁻¹"),
+            format!("{what} is singular or nearly so (condition number {cond:e} > {MAX_CONDITION_NUMBER:e}); the projector's drives need its inverse"),
         ));
     }
     Ok(())
