@@ -145,11 +145,11 @@ pub fn rig_world(rig: &RigFile, world: &World, projector_decimation: u32) -> Res
         cameras,
         object: Some(object),
         mirror_sphere: None,
-        // The tracking board: a uniform Lambertian plate of the tag grid plus its margin
-        // at the board's mean albedo (the tags' black and white cells are not drawn).
+        // The tracking board: a Lambertian plate of the tag grid plus its margin, printed.
         board: Some({
             let [half_width_m, half_height_m] = spec.board.half_extents_m();
-            BoardPlane { board_from_plane: spec.board.board_from_grid(), half_width_m, half_height_m, albedo_rel: [spec.board.albedo_fraction; 3] }
+            let print = super::board_print::board_print(&spec.board).map_err(|e| invalid("world.board", e))?;
+            BoardPlane { board_from_plane: spec.board.board_from_grid(), half_width_m, half_height_m, print: vilcap_twin::rig::BoardPrint::Tags(print) }
         }),
         // On a flat screen corner_interreflection means nothing.
         light_paths: LightPaths {

@@ -20,10 +20,9 @@
 //!   the twin camera (`TwinCameraConfig::vignetting_at_corner`).
 //! - Object: the resolved mesh (already in the board frame) and material; its
 //!   reference point `o_B` is the centre of its bounding sphere.
-//! - Board: `[world.board]` as a uniform Lambertian plate — the tag grid plus
-//!   `margin_m` each side, at `albedo_fraction` (the tags' black and white cells are
-//!   not drawn: a stated dry-run approximation; the board-pose images of the tracker
-//!   are the target renderer's, with every tag). It is lit by the screen, shadowed by
+//! - Board: `[world.board]` as a Lambertian plate — the tag grid plus `margin_m` each
+//!   side, printed (`board_print.rs`: the tag36h11 cells at `ink_fraction` on card at
+//!   `paper_fraction`), so the dry run's frames show the tags. It is lit by the screen, shadowed by
 //!   the object, seen by the cameras, blocks the screen's light from below, and with
 //!   `board_bounce` lights the object (vilcap-twin `rig/board_bounce.rs`; needs
 //!   `path_depth` ≥ 2).
@@ -100,10 +99,12 @@
 //! at the object's reference point (pan = tilt = 0), facing the screen's irradiance,
 //! under the full-white frame (mean over the camera channels, occlusion ignored).
 
+mod board_print;
 mod build;
 mod code_light;
 mod renderer;
 
+pub use board_print::board_print;
 pub use build::{rig_world, TwinWorldError};
 pub use code_light::{code_light, CodeLight};
 pub use renderer::{TwinRenderOptions, TwinRenderer};

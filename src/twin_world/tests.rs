@@ -36,15 +36,68 @@ fn bounces_the_renderer_does_not_model_are_refused_with_the_field() {
 }
 
 #[test]
-fn the_board_is_a_lambertian_plate_of_the_tag_grid_and_its_margin_and_bounces_light() {
+fn the_board_is_a_printed_lambertian_plate_of_the_tag_grid_and_its_margin_and_bounces_light() {
     let rig = sim_rig();
     let world = rig.world.as_ref().unwrap();
     let w = rig_world(&rig.rig, world, 4).unwrap();
     let board = w.board.as_ref().expect("the dry run renders the board");
     // Six by four 25 mm tags 6 mm apart and a 1 cm margin each side: 0.200 m by 0.138 m.
     assert!((2.0 * board.half_width_m - 0.200).abs() < 1e-12 && (2.0 * board.half_height_m - 0.138).abs() < 1e-12, "{board:?}");
-    assert_eq!(board.albedo_rel, [0.6; 3]);
+    // The print: card at 0.85 in the margin, the tags' black cells at 0.05 (a tag's
+    // black border's corner cell), its mean over the grid between the two.
+    let (hw, hh) = (board.half_width_m, board.half_height_m);
+    assert_eq!(board.albedo_at(-hw + 0.002, hh - 0.002), 0.85);
+    let corner_cell = 0.025 / 8.0 / 2.0;
+    assert_eq!(board.albedo_at(-hw + 0.01 + corner_cell, hh - 0.01 - corner_cell), 0.05, "tag 0's top-left border cell");
+    let mean = board.mean_albedo(-hw + 0.01, -hh + 0.01, hw - 0.01, hh - 0.01);
+    assert!(mean > 0.3 && mean < 0.7, "{mean}");
     assert!(w.light_paths.board_bounce && w.light_paths.path_depth == 2);
+}
+
+/// A frame the dry run renders shows the board's tags where they are: the AprilTag
+/// detector finds them in an image of the sim rig's world (pan and tilt at zero, the
+/// screen white) through a long lens at cam0's place (the demo's own camera, f = 420 px,
+/// sees a tag as about 10 px, too few for the detector), each with its own id, its
+/// centre within half a pixel of the pinhole projection of that tag's centre.
+#[test]
+fn a_rendered_frame_shows_the_boards_tags_where_the_tracker_finds_them() {
+    use vilcap_twin::rig::{PreparedRig, RigRenderOptions};
+    let rig = sim_rig();
+    let world = rig.world.as_ref().unwrap();
+    let spec = &world.spec.board;
+    let mut w = rig_world(&rig.rig, world, 4).unwrap();
+    let eye = rig.rig.cameras[0].position_m;
+    w.cameras[0] = vilcap_twin::rig::RigWorld::default_camera("tele", 640, 480, 2.0 * (0.1f64 / 1.07).atan(), eye).unwrap();
+    let prepared = PreparedRig::new(w).unwrap();
+    let world_from_board = world.world_from_board(0.0, 0.0);
+    let options = RigRenderOptions { transport_cache: false, ..RigRenderOptions::dry_run() };
+    let cache = prepared.prepare_pose(0, &world_from_board, &options).unwrap();
+    let image = cache.render_frame(&prepared.screen_radiance(&DriveFrame::Uniform([1.0; 3])).unwrap()).unwrap();
+    let board = prepared.world().board.clone().unwrap();
+    // Grey: the card's brightest share at about 230.
+    let mut green: Vec<f64> = image.radiance_rel.iter().map(|p| p[1]).collect();
+    green.sort_by(f64::total_cmp);
+    let top = green[(green.len() as f64 * 0.995) as usize].max(1e-12);
+    let pixels = image.radiance_rel.iter().map(|p| (230.0 * p[1] / top).clamp(0.0, 255.0) as u8).collect();
+    let gray = vilcap_apriltag::GrayImage { width: image.width_px, height: image.height_px, pixels };
+    let mut detector = vilcap_apriltag::Detector::new(&vilcap_apriltag::DetectorConfig { quad_decimate: 1.0, ..Default::default() }).unwrap();
+    let found = detector.detect(&gray).unwrap();
+    let camera = &prepared.world().cameras[0].pinhole;
+    let pitch = spec.tag_size_m + spec.tag_gap_m;
+    let (w_m, h_m) = (f64::from(spec.tag_cols) * pitch - spec.tag_gap_m, f64::from(spec.tag_rows) * pitch - spec.tag_gap_m);
+    let mut worst = 0.0f64;
+    for d in &found {
+        let k = d.id - spec.first_tag_id;
+        assert!(k < spec.tag_rows * spec.tag_cols, "tag {} is not on the board", d.id);
+        let (r, c) = (f64::from(k / spec.tag_cols), f64::from(k % spec.tag_cols));
+        let centre_plane = nalgebra::Point3::new(-w_m / 2.0 + c * pitch + spec.tag_size_m / 2.0, h_m / 2.0 - r * pitch - spec.tag_size_m / 2.0, 0.0);
+        let centre = world_from_board * board.board_from_plane * centre_plane;
+        let want = camera.project([centre.x, centre.y, centre.z]).unwrap();
+        // The detector's pixel centres are at + ½, the renderer's at integers.
+        worst = worst.max(((d.center_px[0] - 0.5 - want[0]).powi(2) + (d.center_px[1] - 0.5 - want[1]).powi(2)).sqrt());
+    }
+    assert!(found.len() >= 12, "{} of 24 tags found", found.len());
+    assert!(worst < 0.5, "a tag's centre is {worst} px from its projection");
 }
 
 #[test]

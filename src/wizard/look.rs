@@ -60,7 +60,7 @@ mod tests {
             Look::Frame(p) => p,
             Look::Nothing(why) => panic!("{}: {why}", step.name()),
         };
-        for step in [StepId::Intrinsics, StepId::Dark, StepId::CameraFlatField, StepId::Sphere, StepId::PlanarScreen, StepId::ProjectorColour, StepId::Kinematics] {
+        for step in [StepId::Intrinsics, StepId::Dark, StepId::CameraFlatField, StepId::Sphere, StepId::PlanarScreen, StepId::ProjectorColour, StepId::ColourTransform, StepId::Kinematics] {
             let (a, b) = (frame(step, 0), frame(step, 1));
             assert_eq!(a.grey.len(), (a.width_px * a.height_px) as usize, "{}", step.name());
             assert!(a.grey.iter().all(|v| (0.0..=1.0).contains(v)), "{}", step.name());

@@ -66,7 +66,9 @@ pub(crate) fn board_cells(board: &BoardPlane, world_from_board: &Isometry3<f64>,
             let (u0, v0) = (-board.half_width_m + f64::from(i) * du, -board.half_height_m + f64::from(j) * dv);
             let corners = [[u0, v0], [u0 + du, v0], [u0 + du, v0 + dv], [u0, v0 + dv]].map(|[u, v]| point(&world_from_plane, [u, v, 0.0]));
             let c = point(&world_from_plane, [u0 + du / 2.0, v0 + dv / 2.0, 0.0]);
-            let sp = ShadePoint { position_m: c, origin_m: add_scaled(c, n, 1e-9), normal: n, wo: n, brdf: Brdf::Lambertian(board.albedo_rel) };
+            // A cell sends its print's mean albedo times its irradiance (Lambertian).
+            let albedo = board.mean_albedo(u0, v0, u0 + du, v0 + dv);
+            let sp = ShadePoint { position_m: c, origin_m: add_scaled(c, n, 1e-9), normal: n, wo: n, brdf: Brdf::Lambertian([albedo; 3]) };
             out.push((corners, sp));
         }
     }

@@ -96,7 +96,7 @@ pub use scene::conductor_fresnel;
 pub use screen::{compute_footprints, reflectance_at, Footprint, ScreenFootprints};
 pub use truth::TruthOptions;
 pub use world::{
-    body_behind, knee_response, BoardPlane, BoxOccluder, Flare, LightPaths, MirrorSphere, MAX_PATH_DEPTH, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, RoomBounce, ScreenConfig,
+    body_behind, knee_response, BoardPlane, BoardPrint, TagGridPrint, PRINT_MEAN_SAMPLES_PER_AXIS, BoxOccluder, Flare, LightPaths, MirrorSphere, MAX_PATH_DEPTH, ProjectorConfig, RigCamera, RigObject, RigSurface, RigWorld, RoomBounce, ScreenConfig,
     ScreenPanel, ScreenReflectance, Spreading, IDENTITY_COLOUR,
 };
 

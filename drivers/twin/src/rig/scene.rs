@@ -167,7 +167,9 @@ impl PoseScene<'_> {
                 let n = vector(&(self.world_from_board * b.board_from_plane), [0.0, 0.0, 1.0]);
                 let p = add_scaled(origin, dir, t);
                 best = if dot(n, dir) < 0.0 {
-                    PrimaryHit::Board(ShadePoint { position_m: p, origin_m: add_scaled(p, n, 1e-9), normal: n, wo: dir.map(|c| -c), brdf: Brdf::Lambertian(b.albedo_rel) })
+                    let q = inv_point(&(self.world_from_board * b.board_from_plane), p);
+                    let albedo = b.albedo_at(q[0], q[1]);
+                    PrimaryHit::Board(ShadePoint { position_m: p, origin_m: add_scaled(p, n, 1e-9), normal: n, wo: dir.map(|c| -c), brdf: Brdf::Lambertian([albedo; 3]) })
                 } else {
                     PrimaryHit::Dark
                 };

@@ -718,3 +718,17 @@ fn the_board_bounce_needs_a_board_and_a_path_of_depth_two() {
     w.board = None;
     assert_eq!(field_of(w.validate().unwrap_err()), "light_paths.board_bounce");
 }
+
+#[test]
+#[ignore]
+fn pose_setup_breakdown() {
+    let mut world = RigWorld::default();
+    let body = world.cameras[0].body.clone();
+    let fov = 2.0 * (384.0f64 / 3000.0).atan();
+    world.cameras[0] = RigWorld::default_camera("cam0", 1024, 768, fov, [0.35, 0.92, -0.25]).unwrap();
+    world.cameras[0].body = body;
+    let rig = PreparedRig::new(world).unwrap();
+    let t = std::time::Instant::now();
+    let cache = rig.prepare_pose(0, &super::checks::pose(0.1, 0.4, [0.0; 3]), &RigRenderOptions::default()).unwrap();
+    eprintln!("setup {:?}: {:?}", t.elapsed(), cache.stats());
+}

@@ -196,13 +196,113 @@ impl MirrorSphere {
 }
 
 /// The fiducial board: a Lambertian rectangle in B (z its normal), lit by the screen
-/// like the object (direct light only) and occluding.
+/// like the object and occluding; its grey albedo is its print.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoardPlane {
     pub board_from_plane: Isometry3<f64>,
     pub half_width_m: f64,
     pub half_height_m: f64,
-    pub albedo_rel: [f64; 3],
+    pub print: BoardPrint,
+}
+
+/// What is printed on the board, in the plane's (x, y).
+#[derive(Debug, Clone, PartialEq)]
+pub enum BoardPrint {
+    Uniform { albedo_rel: f64 },
+    Tags(TagGridPrint),
+}
+
+/// A grid of square tags centred on the plane's origin, tags facing +z, tag `k` in row
+/// `k / cols` (row 0 at the +y edge) and column `k % cols` (column 0 at −x); each tag's
+/// black square is `cells_per_side` cells a side, its cell (0, 0) at the top-left seen
+/// from +z. Exact: a point's albedo is the cell it lies in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TagGridPrint {
+    pub rows: u32,
+    pub cols: u32,
+    pub tag_size_m: f64,
+    pub tag_gap_m: f64,
+    pub cells_per_side: u32,
+    /// Per tag, its black square's cells row-major (true: ink).
+    pub ink_cells: Vec<Vec<bool>>,
+    pub paper_rel: f64,
+    pub ink_rel: f64,
+}
+
+/// Point samples per side of a rectangle whose mean albedo is asked for.
+pub const PRINT_MEAN_SAMPLES_PER_AXIS: u32 = 32;
+
+impl TagGridPrint {
+    fn albedo_at(&self, x_m: f64, y_m: f64) -> f64 {
+        let pitch = self.tag_size_m + self.tag_gap_m;
+        let extent = |n: u32| f64::from(n) * pitch - self.tag_gap_m;
+        let (w, h) = (extent(self.cols), extent(self.rows));
+        // From the grid's top-left corner, along the rows and down the columns.
+        let locate = |g: f64, count: u32| -> Option<(usize, u32)> {
+            let k = (g / pitch).floor();
+            let within = g - k * pitch;
+            (k >= 0.0 && k < f64::from(count) && within < self.tag_size_m)
+                .then(|| (k as usize, ((within / self.tag_size_m * f64::from(self.cells_per_side)) as u32).min(self.cells_per_side - 1)))
+        };
+        match (locate(h / 2.0 - y_m, self.rows), locate(x_m + w / 2.0, self.cols)) {
+            (Some((r, cy)), Some((c, cx))) => {
+                let ink = self.ink_cells.get(r * self.cols as usize + c).and_then(|t| t.get((cy * self.cells_per_side + cx) as usize)).copied().unwrap_or(false);
+                if ink { self.ink_rel } else { self.paper_rel }
+            }
+            _ => self.paper_rel,
+        }
+    }
+}
+
+impl BoardPlane {
+    /// A plate of one albedo.
+    pub fn uniform(board_from_plane: Isometry3<f64>, half_width_m: f64, half_height_m: f64, albedo_rel: f64) -> BoardPlane {
+        BoardPlane { board_from_plane, half_width_m, half_height_m, print: BoardPrint::Uniform { albedo_rel } }
+    }
+
+    /// The albedo at plane point (x, y), as a camera sample or a ray sees it.
+    pub fn albedo_at(&self, x_m: f64, y_m: f64) -> f64 {
+        match &self.print {
+            BoardPrint::Uniform { albedo_rel } => *albedo_rel,
+            BoardPrint::Tags(t) => t.albedo_at(x_m, y_m),
+        }
+    }
+
+    /// The mean albedo over the plane rectangle [x0, x1] × [y0, y1]: exact for a uniform
+    /// plate, else the mean of `PRINT_MEAN_SAMPLES_PER_AXIS`² point samples at the
+    /// centres of an even grid.
+    pub fn mean_albedo(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+        match &self.print {
+            BoardPrint::Uniform { albedo_rel } => *albedo_rel,
+            BoardPrint::Tags(t) => {
+                let n = PRINT_MEAN_SAMPLES_PER_AXIS;
+                let at = |a: f64, b: f64, k: u32| a + (b - a) * (f64::from(k) + 0.5) / f64::from(n);
+                let sum: f64 = (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| t.albedo_at(at(x0, x1, i), at(y0, y1, j))).sum();
+                sum / f64::from(n * n)
+            }
+        }
+    }
+
+    fn validate_print(&self) -> Result<(), String> {
+        let fraction = |v: f64| v.is_finite() && (0.0..=1.0).contains(&v);
+        match &self.print {
+            BoardPrint::Uniform { albedo_rel } if fraction(*albedo_rel) => Ok(()),
+            BoardPrint::Uniform { albedo_rel } => Err(format!("albedo {albedo_rel} is not in [0, 1]")),
+            BoardPrint::Tags(t) => {
+                if !(fraction(t.paper_rel) && fraction(t.ink_rel)) {
+                    return Err(format!("paper {} and ink {} must be in [0, 1]", t.paper_rel, t.ink_rel));
+                }
+                if !(t.tag_size_m > 0.0 && t.tag_gap_m >= 0.0 && t.cells_per_side > 0) {
+                    return Err("tags need a positive size, a gap ≥ 0 and cells".into());
+                }
+                let cells = (t.cells_per_side * t.cells_per_side) as usize;
+                if t.ink_cells.len() != (t.rows * t.cols) as usize || t.ink_cells.iter().any(|c| c.len() != cells) {
+                    return Err(format!("{} tags' cells for a {} × {} grid of {cells} cells each", t.ink_cells.len(), t.rows, t.cols));
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 /// Switches for light paths beyond the direct one, and the path depth: the number of
@@ -393,9 +493,7 @@ impl RigWorld {
         if let Some(b) = &self.board {
             finite_pos("board.half_width_m", b.half_width_m)?;
             finite_pos("board.half_height_m", b.half_height_m)?;
-            if !b.albedo_rel.iter().all(|a| (0.0..=1.0).contains(a)) {
-                return Err(invalid("board.albedo_rel", b.albedo_rel, "must be in [0, 1]"));
-            }
+            b.validate_print().map_err(|e| invalid("board.print", "print", e))?;
         }
         let lp = &self.light_paths;
         if !(1..=MAX_PATH_DEPTH).contains(&lp.path_depth) {

@@ -58,8 +58,7 @@ pub struct BoardGeometry {
 
 impl BoardGeometry {
     pub fn from_spec(spec: &BoardSpec) -> BoardGeometry {
-        let extent = |count: u32| count as f64 * spec.tag_size_m + count.saturating_sub(1) as f64 * spec.tag_gap_m;
-        let (hw, hh) = (extent(spec.tag_cols) / 2.0, extent(spec.tag_rows) / 2.0);
+        let [hw, hh] = spec.grid_extent_m().map(|e| e / 2.0);
         let board_from_grid = spec.board_from_grid();
         let corners_board_m = [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)].map(|(x, y)| board_from_grid * Point3::new(x, y, 0.0));
         BoardGeometry { corners_board_m, normal_board: board_from_grid.rotation * Vector3::z() }

@@ -37,6 +37,25 @@ pub struct BoardJson {
     pub half_width_m: f64,
     pub half_height_m: f64,
     pub material: String,
+    /// What is printed on it (absent in older exports: a uniform plate).
+    #[serde(default)]
+    pub print: Option<BoardPrintJson>,
+}
+
+/// The board's print: a tag36h11 grid on white card, as `[world.board]` gives it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoardPrintJson {
+    pub tag_family: String,
+    pub tag_rows: u32,
+    pub tag_cols: u32,
+    pub tag_size_m: f64,
+    pub tag_gap_m: f64,
+    pub first_tag_id: u32,
+    /// The card's albedo (between the tags, and the margin) and the black cells'.
+    pub paper_albedo: f64,
+    pub ink_albedo: f64,
+    pub layout: String,
 }
 
 /// A file beside scene.json: its path relative to the folder, and its bytes' hash.

@@ -35,6 +35,8 @@ pub struct SceneInput<'a> {
     pub screen_frames: &'a [ScreenFrame],
 }
 
+const BOARD_LAYOUT: &str = "in the plate's (x, y): the grid of tag_rows x tag_cols tags (tag_size_m the black square's side, tag_gap_m between black squares) centred on the origin, tags facing +z, ids row by row from first_tag_id, row 0 at the +y edge, each tag's cell (0, 0) at its top-left seen from +z with +y up; cells black where the tag36h11 bitmap is black (ink_albedo), white elsewhere and beyond the grid (paper_albedo)";
+
 const CONVENTION: &str = "Probe frame P: right-handed, +z up (zenith). theta = angle from +z (0 at the zenith), \
 phi = atan2(y, x) from +x toward +y. u = (phi + pi) / (2 pi) in [0, 1): u = 0 looks along -x, u = 0.25 along -y, \
 u = 0.5 along +x (the image centre), u = 0.75 along +y. v = theta / pi: v = 0 is the zenith and the image's top \
@@ -111,14 +113,14 @@ pub fn export_scene(dir: &Path, input: &SceneInput) -> Result<SceneJson, ExportE
             texture_scale_m: Some(spec.screen.texture_scale_m),
         },
     ];
-    // The board: a uniform Lambertian plate (the tags' cells are not drawn).
+    // The board: a Lambertian plate, its print below (the material's albedo is the card's).
     let [board_half_width_m, board_half_height_m] = spec.board.half_extents_m();
     materials.push(MaterialJson {
         name: "board".into(),
         model: "lambertian".into(),
         formula_reference: "docs/scene-export.md".into(),
         formula: "f = albedo / pi".into(),
-        albedo: Some([spec.board.albedo_fraction; 3]),
+        albedo: Some([spec.board.paper_fraction; 3]),
         f0: None,
         alpha: None,
         ior_n: None,
@@ -131,6 +133,17 @@ pub fn export_scene(dir: &Path, input: &SceneInput) -> Result<SceneJson, ExportE
         half_width_m: board_half_width_m,
         half_height_m: board_half_height_m,
         material: "board".into(),
+        print: Some(BoardPrintJson {
+            tag_family: spec.board.tag_family.clone(),
+            tag_rows: spec.board.tag_rows,
+            tag_cols: spec.board.tag_cols,
+            tag_size_m: spec.board.tag_size_m,
+            tag_gap_m: spec.board.tag_gap_m,
+            first_tag_id: spec.board.first_tag_id,
+            paper_albedo: spec.board.paper_fraction,
+            ink_albedo: spec.board.ink_fraction,
+            layout: BOARD_LAYOUT.into(),
+        }),
     });
     let mirror_sphere = spec.sphere.as_ref().map(|s| {
         let (model, formula, f0, n, k) = match s.reflectance() {

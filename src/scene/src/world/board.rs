@@ -2,6 +2,8 @@
 //! A grid of `tag_rows × tag_cols` square tags of side `tag_size_m` with `tag_gap_m`
 //! between them, in the board's own xy plane (tags face its +z), centred on its
 //! origin; tag ids run row by row from `first_tag_id`, row 0 at the board's +y edge.
+//! It is printed: white card (`paper_fraction`, also the margin) and black tag cells
+//! (`ink_fraction`), both diffuse.
 //! `position_m` and `rotation_xyz_deg` place that plane in `B` (frame.rs).
 
 use super::frame::rotation_from_xyz_deg;
@@ -25,9 +27,10 @@ pub struct BoardSpec {
     pub rotation_xyz_deg: [f64; 3],
     /// The white border around the tag grid, each side.
     pub margin_m: f64,
-    /// The board's mean diffuse albedo (white card and black tag cells together): what
-    /// the twin's camera frames show of it, and what it reflects onto the object.
-    pub albedo_fraction: f64,
+    /// The card's diffuse albedo (between the tags and in the margin).
+    pub paper_fraction: f64,
+    /// The tags' black cells' diffuse albedo (below `paper_fraction`).
+    pub ink_fraction: f64,
 }
 
 impl Default for BoardSpec {
@@ -42,16 +45,23 @@ impl Default for BoardSpec {
             position_m: [0.0, 0.0, 0.0],
             rotation_xyz_deg: [0.0; 3],
             margin_m: 0.01,
-            albedo_fraction: 0.6,
+            paper_fraction: 0.85,
+            ink_fraction: 0.05,
         }
     }
 }
 
 impl BoardSpec {
+    /// The tag grid's width and height (the tags' black squares and the gaps between
+    /// them), in its plane.
+    pub fn grid_extent_m(&self) -> [f64; 2] {
+        let extent = |count: u32| count as f64 * self.tag_size_m + count.saturating_sub(1) as f64 * self.tag_gap_m;
+        [extent(self.tag_cols), extent(self.tag_rows)]
+    }
+
     /// Half the board's width and height (tag grid plus margin), in its plane.
     pub fn half_extents_m(&self) -> [f64; 2] {
-        let extent = |count: u32| count as f64 * self.tag_size_m + count.saturating_sub(1) as f64 * self.tag_gap_m;
-        [extent(self.tag_cols) / 2.0 + self.margin_m, extent(self.tag_rows) / 2.0 + self.margin_m]
+        self.grid_extent_m().map(|e| e / 2.0 + self.margin_m)
     }
 
     pub fn board_from_grid(&self) -> Isometry3<f64> {

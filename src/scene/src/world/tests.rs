@@ -150,6 +150,15 @@ fn refuses_a_negative_or_singular_colour_transform_and_defaults_to_the_identity(
 }
 
 #[test]
+fn refuses_a_board_whose_ink_is_not_darker_than_its_paper() {
+    let text = edit("tag_family = \"tag36h11\"", "tag_family = \"tag36h11\"\npaper_fraction = 0.3\nink_fraction = 0.4");
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("world.board.ink_fraction: 0.4 is not darker than the paper's 0.3"), "{e}");
+    let e = parse(&edit("tag_family = \"tag36h11\"", "tag_family = \"tag36h11\"\nalbedo_fraction = 0.6")).unwrap_err();
+    assert!(e.to_string().contains("albedo_fraction"), "an old key is named: {e}");
+}
+
+#[test]
 fn refuses_a_singular_mixing_matrix_and_accepts_a_diagonal_one() {
     let m = "mixing_rel = [[0.90, 0.10, 0.02], [0.08, 0.85, 0.07], [0.02, 0.12, 0.88]]";
     let e = parse(&edit(m, "mixing_rel = [[1.0, 2.0, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 1.0]]")).unwrap_err();

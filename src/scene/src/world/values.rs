@@ -242,7 +242,11 @@ fn board(c: &Checker, w: &WorldSpec) -> Checked {
     c.positive(t, "tag_size_m", &[b.tag_size_m])?;
     c.non_negative(t, "tag_gap_m", &[b.tag_gap_m])?;
     c.non_negative(t, "margin_m", &[b.margin_m])?;
-    c.fraction(t, "albedo_fraction", &[b.albedo_fraction], "a surface reflects no more light than it receives")?;
+    c.fraction(t, "paper_fraction", &[b.paper_fraction], "a surface reflects no more light than it receives")?;
+    c.fraction(t, "ink_fraction", &[b.ink_fraction], "a surface reflects no more light than it receives")?;
+    if !(b.ink_fraction < b.paper_fraction) {
+        return Err(c.err(K::Contradiction, t, "ink_fraction", format!("{} is not darker than the paper's {}: the tags would not show", b.ink_fraction, b.paper_fraction)));
+    }
     c.finite(t, "position_m", &b.position_m)?;
     c.finite(t, "rotation_xyz_deg", &b.rotation_xyz_deg)
 }

@@ -30,7 +30,7 @@ pub struct BoardBounceCheck {
 pub fn board_world(board_bounce: bool) -> Result<RigWorld, RigError> {
     let mut world = RigWorld::bare();
     let lowest_m = world.object.as_ref().map_or(0.0, |o| o.mesh.positions_m.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min));
-    world.board = Some(BoardPlane { board_from_plane: Isometry3::from_parts(Translation3::new(0.0, 0.0, lowest_m - 0.001), Default::default()), half_width_m: 0.12, half_height_m: 0.09, albedo_rel: [0.8; 3] });
+    world.board = Some(BoardPlane::uniform(Isometry3::from_parts(Translation3::new(0.0, 0.0, lowest_m - 0.001), Default::default()), 0.12, 0.09, 0.8));
     let mut cam = RigWorld::default_camera("board", 64, 48, 0.12, [0.0, 0.55, 0.75])?;
     cam.body = None;
     world.cameras = vec![cam];
