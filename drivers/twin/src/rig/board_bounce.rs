@@ -4,7 +4,8 @@
 //! The board is a Lambertian rectangle (`BoardPlane`) under the object. It is cut into
 //! `n_u × n_v` cells; each cell's radiance is taken as uniform, that of its centre, which
 //! is shaded per frame exactly as any visible point is (the screen's light with the
-//! object's shadow on the board, the room's where there is one): the cell centres are
+//! object's shadow on the board, the room's where there is one), at the cell's mean
+//! albedo (a printed board's tags are averaged over the cell): the cell centres are
 //! extra shading points of the pose. A point `x` of the object receives
 //!
 //! ```text
