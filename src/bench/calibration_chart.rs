@@ -17,7 +17,10 @@
 //! Figures: `colour_transform_error`, the largest entry difference between the fitted
 //! and the true `C` after normalising both so that `C · 1` has unit green (bound 0.01,
 //! as the mixing's); `colour_transform_fit_rms_rel`, the fit's own relative residual
-//! over the patches (reported).
+//! over the patches (reported); `colour_transform_saturated_samples` (lit samples at the
+//! ADC's top, none) and `colour_transform_brightest_fill` (the brightest pixel's mean
+//! signal as a share of the camera's capacity, ≤ 0.9: the well clips before the ADC's
+//! top on the twin's sensor).
 
 use crate::bench::calibration_views::BoardCameraModel;
 use crate::bench::drivers_code::{TWIN_CALIBRATION, TWIN_RIG, TWIN_RIG_NAME};
@@ -93,8 +96,12 @@ pub struct ChartScene {
 pub struct ChartShots {
     pub rates_rgb: [Vec<f64>; 3],
     pub green_frame: Frame,
-    /// Lit samples at the ADC's top or the well's (none should be).
+    /// Lit samples at the ADC's top code (none should be).
     pub saturated: usize,
+    /// The brightest pixel's mean lit signal over all filters, as a share of the camera's
+    /// capacity (the full well or the ADC's range, whichever is less): the well clips
+    /// below the ADC's top on the twin's sensors, so this is what says nothing clipped.
+    pub brightest_fill_fraction: f64,
     pub frames: usize,
 }
 
@@ -126,7 +133,7 @@ impl ChartScene {
         let render = TargetRenderOptions { psf_sigma_px: m.psf_sigma_px, threads };
         let top = m.sensor.saturation_counts();
         let capped_image = Image::filled(w, h, 0.0).map_err(|e| e.to_string())?;
-        let (mut saturated, mut green_frame) = (0usize, None);
+        let (mut saturated, mut green_frame, mut brightest_counts) = (0usize, None, 0.0f64);
         let mut rates_rgb: [Vec<f64>; 3] = Default::default();
         for (c, texture) in self.textures.iter().enumerate() {
             let reflectance = render_target(&m.intrinsics, &self.lens, &self.camera_from_chart, texture, &render).map_err(|e| e.to_string())?;
@@ -152,10 +159,14 @@ impl ChartScene {
                     *acc += f64::from(*s);
                 }
             }
+            brightest_counts = lit_sum.iter().map(|l| l / lit as f64 - m.sensor.pedestal_counts).fold(brightest_counts, f64::max);
             rates_rgb[c] = lit_sum.iter().zip(&dark_sum).map(|(l, d)| (l / lit as f64 - d / capped as f64) / m.exposure_secs).collect();
         }
         let green_frame = green_frame.ok_or("no green frame was taken")?;
-        Ok(ChartShots { rates_rgb, green_frame, saturated, frames: 3 * (lit + capped) })
+        let k = m.sensor.effective_electrons_per_count();
+        let capacity_electrons = m.sensor.full_well_electrons.min(m.sensor.full_scale_counts() * k);
+        let brightest_fill_fraction = brightest_counts * k / capacity_electrons;
+        Ok(ChartShots { rates_rgb, green_frame, saturated, brightest_fill_fraction, frames: 3 * (lit + capped) })
     }
 }
 
@@ -187,7 +198,12 @@ pub struct ChartCheck {
     pub colour_transform_error: f64,
     pub fit_rms_rel: f64,
     pub saturated: usize,
+    pub brightest_fill_fraction: f64,
 }
+
+/// The brightest pixel's fill above which a chart shot may have clipped (the noise of a
+/// pixel at 90 % reaches the well in a few σ).
+pub const MAX_FILL_FRACTION: f64 = 0.9;
 
 pub fn chart_check(seed: u64) -> Result<ChartCheck, String> {
     let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).map_err(|e| e.to_string())?;
@@ -208,6 +224,7 @@ pub fn chart_check(seed: u64) -> Result<ChartCheck, String> {
         colour_transform_error: colour_transform_error(&fit.fit.transform.camera_from_probe, &truth),
         fit_rms_rel: fit.fit.rms_rel,
         saturated: shots.saturated,
+        brightest_fill_fraction: shots.brightest_fill_fraction,
     })
 }
 
@@ -221,6 +238,7 @@ pub fn figures(accuracy: bool) -> Result<Vec<Figure>, String> {
         Figure::new("colour_transform_error", c.colour_transform_error, "ratio", Bound::AtMost(0.01), a),
         Figure::new("colour_transform_fit_rms_rel", c.fit_rms_rel, "ratio", Bound::Reported, a),
         Figure::new("colour_transform_saturated_samples", c.saturated as f64, "samples", Bound::AtMost(0.0), a),
+        Figure::new("colour_transform_brightest_fill", c.brightest_fill_fraction, "ratio", Bound::AtMost(MAX_FILL_FRACTION), a),
     ])
 }
 
@@ -236,6 +254,7 @@ mod tests {
         assert!(c.colour_transform_error < 0.01, "{c:?}");
         assert!(c.fit_rms_rel < 0.01, "{c:?}");
         assert_eq!(c.saturated, 0);
+        assert!(c.brightest_fill_fraction > 0.5 && c.brightest_fill_fraction < MAX_FILL_FRACTION, "{c:?}");
         let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
         let truth = rig.world.unwrap().spec.camera_from_probe_rel;
         let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];

@@ -9,11 +9,12 @@
 //! the fit's relative residual over the patches (≤ `MAX_FIT_RMS_REL`: a 3 × 3 that does
 //! not explain the chart means a misread patch, a chart in the shade, or a camera far
 //! from a linear colour response), the chart's pose residual (≤ `MAX_POSE_RMS_PX`),
-//! nothing saturated.
+//! nothing at the ADC's top and the brightest pixel under 90 % of the camera's capacity
+//! (the well clips first on the twin's sensor).
 
 use super::step::{camera_entry, Preview, StepContext, StepId, StepOutcome};
 use super::steps_camera::accuracy;
-use crate::bench::calibration_chart::{measure_colour_transform, ChartScene, EXPOSURE_SECS, WHITE_FRACTION};
+use crate::bench::calibration_chart::{measure_colour_transform, ChartScene, EXPOSURE_SECS, MAX_FILL_FRACTION, WHITE_FRACTION};
 use crate::bench::calibration_views::BoardCameraModel;
 use crate::bench::figure::Bound;
 use std::collections::BTreeMap;
@@ -71,6 +72,7 @@ pub fn colour_transform(ctx: &StepContext) -> Result<StepOutcome, String> {
         accuracy("colour_chart_pose_rms_px", m.pose_rms_px, "px", Bound::AtMost(MAX_POSE_RMS_PX)),
         accuracy("colour_chart_tags_used", m.tags_used as f64, "tags", Bound::Reported),
         accuracy("colour_chart_saturated_samples", shots.saturated as f64, "samples", Bound::AtMost(0.0)),
+        accuracy("colour_chart_brightest_fill", shots.brightest_fill_fraction, "ratio", Bound::AtMost(MAX_FILL_FRACTION)),
         accuracy("colour_chart_patch_spread_max_rel", spread, "ratio", Bound::Reported),
         accuracy("colour_transform_condition_number", cond, "ratio", Bound::Reported),
     ];
