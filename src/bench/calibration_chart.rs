@@ -29,7 +29,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use vilcap_api::{ClockTime, Frame};
 use vilcap_apriltag::twin_board::{board_texture, WHITE_REFLECTANCE};
 use vilcap_apriltag::{frame_to_gray, tag_observations, CornerRefinement, Detector, DetectorConfig};
-use vilcap_calibrate::{colour_transform_error, fit_chart, measure_chart, ChartFit, ChartImages, ColourChart};
+use vilcap_calibrate::{unit_green_matrix_error, fit_chart, measure_chart, ChartFit, ChartImages, ColourChart};
 use vilcap_scene::calibration::CameraIntrinsics;
 use vilcap_twin::hash::splitmix64;
 use vilcap_twin::sensor::{FrameStamp, Image};
@@ -163,9 +163,7 @@ impl ChartScene {
             rates_rgb[c] = lit_sum.iter().zip(&dark_sum).map(|(l, d)| (l / lit as f64 - d / capped as f64) / m.exposure_secs).collect();
         }
         let green_frame = green_frame.ok_or("no green frame was taken")?;
-        let k = m.sensor.effective_electrons_per_count();
-        let capacity_electrons = m.sensor.full_well_electrons.min(m.sensor.full_scale_counts() * k);
-        let brightest_fill_fraction = brightest_counts * k / capacity_electrons;
+        let brightest_fill_fraction = brightest_counts * m.sensor.effective_electrons_per_count() / m.sensor.capacity_electrons();
         Ok(ChartShots { rates_rgb, green_frame, saturated, brightest_fill_fraction, frames: 3 * (lit + capped) })
     }
 }
@@ -221,7 +219,7 @@ pub fn chart_check(seed: u64) -> Result<ChartCheck, String> {
     let shots = scene.shoot(LIT_FRAMES, CAPPED_FRAMES, seed, threads)?;
     let fit = measure_colour_transform(&scene.chart, &shots, &intrinsics, Some(&flat), threads)?;
     Ok(ChartCheck {
-        colour_transform_error: colour_transform_error(&fit.fit.transform.camera_from_probe, &truth),
+        colour_transform_error: unit_green_matrix_error(&fit.fit.transform.camera_from_probe, &truth),
         fit_rms_rel: fit.fit.rms_rel,
         saturated: shots.saturated,
         brightest_fill_fraction: shots.brightest_fill_fraction,
@@ -258,6 +256,6 @@ mod tests {
         let rig = vilcap_scene::LoadedRig::from_embedded(TWIN_RIG_NAME, TWIN_RIG, TWIN_CALIBRATION).unwrap();
         let truth = rig.world.unwrap().spec.camera_from_probe_rel;
         let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        assert!(colour_transform_error(&identity, &truth) > 0.05, "the twin rig's C should be far from the identity");
+        assert!(unit_green_matrix_error(&identity, &truth) > 0.05, "the twin rig's C should be far from the identity");
     }
 }

@@ -355,7 +355,7 @@ fn judge(
     }
     let green = |m: &[[f64; 3]; 3]| m[1].iter().sum::<f64>();
     let (gf, gt) = (green(m_fit), green(m_true));
-    let mixing_error = (0..9).map(|i| (m_fit[i / 3][i % 3] / gf - m_true[i / 3][i % 3] / gt).abs()).fold(0.0, f64::max);
+    let mixing_error = vilcap_calibrate::unit_green_matrix_error(m_fit, m_true);
     let b = fit.black_counts_per_sec_rgb;
     let black_error_fs = (0..3).map(|c| (b[c] - black_true[c]).abs()).fold(0.0, f64::max) / gt;
     let black_rel_error = (0..3).map(|c| (b[c] / black_true[c] - 1.0).abs()).fold(0.0, f64::max);

@@ -104,9 +104,7 @@ impl BoardCameraModel {
             camera_from_world: vilcap_scene::calibration::Pose::IDENTITY,
         };
         let exposure_secs = exposure_secs.clamp(spec.exposure_min_secs, spec.exposure_max_secs);
-        let adc = (f64::from(sensor.saturation_counts()) - sensor.pedestal_counts) * sensor.effective_electrons_per_count();
-        let capacity_electrons = sensor.full_well_electrons.min(adc);
-        let white_photons_per_sec = white_fraction * capacity_electrons / (sensor.quantum_efficiency * exposure_secs * white_reflectance);
+        let white_photons_per_sec = white_fraction * sensor.capacity_electrons() / (sensor.quantum_efficiency * exposure_secs * white_reflectance);
         Ok(BoardCameraModel {
             intrinsics,
             sensor,

@@ -79,8 +79,7 @@ impl TwinCamera<'_> {
 
     /// The largest signal the camera reports, electrons: the well or the ADC's end.
     pub fn capacity_electrons(&self) -> f64 {
-        let adc = (f64::from(self.sensor.saturation_counts()) - self.sensor.pedestal_counts) * self.sensor.effective_electrons_per_count();
-        self.sensor.full_well_electrons.min(adc)
+        self.sensor.capacity_electrons()
     }
 
     fn clamp_exposure(&self, secs: f64) -> f64 {

@@ -119,6 +119,6 @@ mod tests {
         accept(&out, &mut set);
         let got = set.camera("cam0").unwrap().colour.clone().unwrap().camera_from_probe;
         let truth = rig.world.as_ref().unwrap().spec.camera_from_probe_rel;
-        assert!(vilcap_calibrate::colour_transform_error(&got, &truth) < 0.01, "{got:?} vs {truth:?}");
+        assert!(vilcap_calibrate::unit_green_matrix_error(&got, &truth) < 0.01, "{got:?} vs {truth:?}");
     }
 }

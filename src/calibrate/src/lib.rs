@@ -70,7 +70,7 @@ mod screen;
 mod sphere;
 
 pub use colour::{
-    colour_transform_error, fit_chart, measure_chart, srgb8_to_linear, ChartFit, ChartImages, ChartMeasurement, ColourChart, PatchReading,
+    unit_green_matrix_error, fit_chart, measure_chart, srgb8_to_linear, ChartFit, ChartImages, ChartMeasurement, ColourChart, PatchReading,
     drives_for_camera_light, fit_camera_from_probe, fit_projector_colour, primaries_from_camera, ColourDrives, ColourFit, ColourResiduals, ColourSweep,
     PatchMeasurement, ProbeTransformFit, SeedQuadratic, MIN_RAMP_SAMPLES, RESIDUAL_FLOOR_REL,
 };

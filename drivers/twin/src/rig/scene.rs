@@ -84,7 +84,8 @@ pub(crate) fn hit_sphere(s: &MirrorSphere, origin: [f64; 3], dir: [f64; 3]) -> O
     (t > 1e-12 * s.radius_m).then_some(t)
 }
 
-fn hit_board(b: &BoardPlane, world_from_board: &Isometry3<f64>, origin: [f64; 3], dir: [f64; 3]) -> Option<f64> {
+/// The ray's distance to the board and the point's plane (x, y), if it hits.
+fn hit_board(b: &BoardPlane, world_from_board: &Isometry3<f64>, origin: [f64; 3], dir: [f64; 3]) -> Option<(f64, [f64; 2])> {
     let wfp = world_from_board * b.board_from_plane;
     let o = inv_point(&wfp, origin);
     let d = inv_vector(&wfp, dir);
@@ -93,7 +94,7 @@ fn hit_board(b: &BoardPlane, world_from_board: &Isometry3<f64>, origin: [f64; 3]
     }
     let t = -o[2] / d[2];
     let q = [o[0] + t * d[0], o[1] + t * d[1]];
-    (t > 1e-9 && q[0].abs() <= b.half_width_m && q[1].abs() <= b.half_height_m).then_some(t)
+    (t > 1e-9 && q[0].abs() <= b.half_width_m && q[1].abs() <= b.half_height_m).then_some((t, q))
 }
 
 impl PoseScene<'_> {
@@ -119,7 +120,7 @@ impl PoseScene<'_> {
             return true;
         }
         if let Some(b) = &self.world.board {
-            if hit_board(b, &self.world_from_board, origin, dir).is_some_and(|t| t < max_t) {
+            if hit_board(b, &self.world_from_board, origin, dir).is_some_and(|(t, _)| t < max_t) {
                 return true;
             }
         }
@@ -162,12 +163,11 @@ impl PoseScene<'_> {
             }
         }
         if let Some(b) = &self.world.board {
-            if let Some(t) = hit_board(b, &self.world_from_board, origin, dir).filter(|t| *t < best_t) {
+            if let Some((t, q)) = hit_board(b, &self.world_from_board, origin, dir).filter(|(t, _)| *t < best_t) {
                 best_t = t;
                 let n = vector(&(self.world_from_board * b.board_from_plane), [0.0, 0.0, 1.0]);
                 let p = add_scaled(origin, dir, t);
                 best = if dot(n, dir) < 0.0 {
-                    let q = inv_point(&(self.world_from_board * b.board_from_plane), p);
                     let albedo = b.albedo_at(q[0], q[1]);
                     PrimaryHit::Board(ShadePoint { position_m: p, origin_m: add_scaled(p, n, 1e-9), normal: n, wo: dir.map(|c| -c), brdf: Brdf::Lambertian([albedo; 3]) })
                 } else {

@@ -103,6 +103,12 @@ impl SensorModel {
         self.saturation_counts() as f64 - self.pedestal_counts
     }
 
+    /// The largest signal the camera reports, electrons: the full well or the ADC's
+    /// range above the pedestal, whichever is less.
+    pub fn capacity_electrons(&self) -> f64 {
+        self.full_well_electrons.min(self.full_scale_counts() * self.effective_electrons_per_count())
+    }
+
     /// True photon transfer at this model's gain: `electrons_per_count` is `K_eff`,
     /// because that is what a photon-transfer measurement at this gain would find.
     pub fn photon_transfer(&self) -> PhotonTransfer {

@@ -250,9 +250,9 @@ pub fn fit_chart(chart: &ColourChart, measurement: ChartMeasurement) -> Result<C
     Ok(ChartFit { fit, measurement })
 }
 
-/// The largest entry difference of two transforms after normalising both to
-/// `(C · 1)_green = 1`.
-pub fn colour_transform_error(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
+/// The largest entry difference of two colour matrices (`C`, or the mixing `M`) after
+/// normalising both so that `X · 1` has unit green.
+pub fn unit_green_matrix_error(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
     let (ga, gb): (f64, f64) = (a[1].iter().sum(), b[1].iter().sum());
     (0..9).map(|i| (a[i / 3][i % 3] / ga - b[i / 3][i % 3] / gb).abs()).fold(0.0, f64::max)
 }

@@ -28,7 +28,7 @@ mod inverse;
 mod mixing;
 pub(crate) mod response;
 
-pub use chart::{colour_transform_error, fit_chart, measure_chart, srgb8_to_linear, ChartFit, ChartImages, ChartMeasurement, ColourChart, PatchReading};
+pub use chart::{unit_green_matrix_error, fit_chart, measure_chart, srgb8_to_linear, ChartFit, ChartImages, ChartMeasurement, ColourChart, PatchReading};
 pub use inverse::{drives_for_camera_light, primaries_from_camera, ColourDrives};
 pub use mixing::{fit_camera_from_probe, ProbeTransformFit};
 pub use response::SeedQuadratic;
